@@ -10,3 +10,16 @@
 
 pub mod math;
 pub mod material;
+pub mod config;
+pub mod contact;
+pub mod diagnostics;
+pub mod io;
+pub mod kernels;
+pub mod neighbors;
+pub mod particles;
+pub mod sph;
+pub mod stepper;
+pub mod world;
+
+pub use config::WorldConfig;
+pub use world::{ParticleInit, World};

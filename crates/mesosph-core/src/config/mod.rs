@@ -1,0 +1,344 @@
+//! Serde structs of the physics part of a case (mirrors `python/mesosph/config.py`).
+//!
+//! The Python front validates the whole TOML case with pydantic and passes the physics
+//! sections here as JSON; these structs reject unknown keys again (`deny_unknown_fields`) and
+//! [`WorldConfig::validate`] re-checks ranges, so the Rust API is safe on its own. Defaults
+//! live in the pydantic model; the `Default` impls here are the same numbers for Rust users.
+
+use crate::contact::walls::MotionCurve;
+use crate::kernels::KernelKind;
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// An input error with the key path of the offending value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConfigError(pub String);
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for ConfigError {}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError(msg()))
+    }
+}
+
+/// Monaghan artificial viscosity (`sph-fem.md` §A6).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArtificialViscosity {
+    pub alpha: f64,
+    pub beta: f64,
+}
+impl Default for ArtificialViscosity {
+    fn default() -> Self {
+        ArtificialViscosity { alpha: 0.1, beta: 0.0 }
+    }
+}
+
+/// Gray–Monaghan–Swift artificial stress (`sph-fem.md` §A7).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArtificialStress {
+    pub enabled: bool,
+    pub epsilon: f64,
+    /// Exponent n; None = W(0)/W(Δx) of the chosen kernel.
+    pub exponent: Option<f64>,
+}
+impl Default for ArtificialStress {
+    fn default() -> Self {
+        ArtificialStress { enabled: false, epsilon: 0.5, exponent: None }
+    }
+}
+
+/// How the density evolves (`sph-fem.md` §A3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityUpdate {
+    #[default]
+    Continuity,
+    StrainRate,
+}
+
+/// SPH discretisation.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SphConfig {
+    pub kernel: KernelKind,
+    /// Initial particle spacing Δx (m).
+    pub dx: f64,
+    /// h/Δx.
+    pub h_over_dx: f64,
+    /// Courant number C of Δt = C h/(c + |v|max).
+    pub cfl: f64,
+    /// Fixed time step (s); None = CFL.
+    pub fixed_dt: Option<f64>,
+    pub artificial_viscosity: ArtificialViscosity,
+    pub artificial_stress: ArtificialStress,
+    /// Kernel gradient correction of the velocity gradient (`sph-fem.md` §A2).
+    pub gradient_correction: bool,
+    pub density: DensityUpdate,
+    /// Verlet skin of the neighbour list as a fraction of h.
+    pub neighbour_skin: f64,
+    /// Periodic y direction [y0, y1] (quasi-2D slab); None = not periodic.
+    pub periodic_y: Option<[f64; 2]>,
+}
+impl Default for SphConfig {
+    fn default() -> Self {
+        SphConfig {
+            kernel: KernelKind::CubicSpline,
+            dx: 0.01,
+            h_over_dx: 1.2,
+            cfl: 0.2,
+            fixed_dt: None,
+            artificial_viscosity: ArtificialViscosity::default(),
+            artificial_stress: ArtificialStress::default(),
+            gradient_correction: true,
+            density: DensityUpdate::Continuity,
+            neighbour_skin: 0.2,
+            periodic_y: None,
+        }
+    }
+}
+
+/// The soil model, selected by its `type` tag.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialConfig {
+    Elastic {
+        density: f64,
+        young: f64,
+        poisson: f64,
+    },
+    DruckerPrager {
+        density: f64,
+        young: f64,
+        poisson: f64,
+        phi_deg: f64,
+        #[serde(default)]
+        cohesion: f64,
+        #[serde(default)]
+        psi_deg: f64,
+    },
+}
+
+impl MaterialConfig {
+    pub fn density(&self) -> f64 {
+        match self {
+            MaterialConfig::Elastic { density, .. } | MaterialConfig::DruckerPrager { density, .. } => *density,
+        }
+    }
+}
+
+/// Penalty contact parameters (`sph-fem.md` §B3).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactConfig {
+    /// Penalty scale k1 of k = k1·K·Δx.
+    pub k1: f64,
+    /// Explicit normal stiffness (N/m) overriding k1·K·Δx.
+    pub stiffness: Option<f64>,
+    /// k_t / k_n.
+    pub tangential_ratio: f64,
+    /// Contact damping ratio ζ.
+    pub damping_ratio: f64,
+    /// Contact offset δ0 / Δx.
+    pub offset_over_dx: f64,
+}
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig { k1: 0.1, stiffness: None, tangential_ratio: 1.0, damping_ratio: 0.1, offset_over_dx: 0.5 }
+    }
+}
+
+/// A rigid wall: a plane (optionally a rectangular patch) or an axis-aligned box.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WallConfig {
+    Plane {
+        name: String,
+        point: [f64; 3],
+        normal: [f64; 3],
+        #[serde(default)]
+        friction: f64,
+        /// In-plane u axis for the patch (default: automatic).
+        #[serde(default)]
+        u_axis: Option<[f64; 3]>,
+        #[serde(default)]
+        u_range: Option<[f64; 2]>,
+        #[serde(default)]
+        v_range: Option<[f64; 2]>,
+        /// Velocity curve rows [t, vx, vy, vz].
+        #[serde(default)]
+        motion: Vec<[f64; 4]>,
+    },
+    /// The inside faces of an axis-aligned box holding the soil (top open by default).
+    Box {
+        name: String,
+        min: [f64; 3],
+        max: [f64; 3],
+        #[serde(default)]
+        friction: f64,
+        #[serde(default = "yes")]
+        open_top: bool,
+        /// Omit the side faces normal to y (for a periodic slab).
+        #[serde(default)]
+        no_y_faces: bool,
+    },
+}
+fn yes() -> bool {
+    true
+}
+
+/// Damping during a quasi-static stage (`sph-fem.md` §A12).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Damping {
+    #[default]
+    None,
+    /// Bui–Fukagawa viscous damping a ← a − c_d v, c_d = ξ √(E/(ρ h²)).
+    Viscous { xi: f64 },
+    /// Cundall local damping F ← F − α |F| sign(v), per component.
+    Local { alpha: f64 },
+    /// Kinetic damping: zero all velocities whenever E_k passes a maximum.
+    Kinetic,
+}
+
+/// Safety limits of a run (the quarantine of architecture habit 12).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Particles must stay in [min, max] (m); None = unbounded.
+    pub domain_min: Option<[f64; 3]>,
+    pub domain_max: Option<[f64; 3]>,
+    /// Largest admissible particle speed (m/s).
+    pub max_speed: f64,
+}
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { domain_min: None, domain_max: None, max_speed: 50.0 }
+    }
+}
+
+/// The physics of a run: everything the Rust world needs besides the particle arrays.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldConfig {
+    #[serde(default)]
+    pub sph: SphConfig,
+    pub material: MaterialConfig,
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    #[serde(default)]
+    pub contact: ContactConfig,
+    #[serde(default)]
+    pub walls: Vec<WallConfig>,
+    #[serde(default)]
+    pub limits: Limits,
+}
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+impl WorldConfig {
+    /// Parse from JSON, rejecting unknown keys.
+    pub fn from_json(s: &str) -> Result<WorldConfig, ConfigError> {
+        let c: WorldConfig = serde_json::from_str(s).map_err(|e| ConfigError(format!("world config: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Range checks with key paths.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let s = &self.sph;
+        check(s.dx > 0.0, || format!("sph.dx: {} must be > 0", s.dx))?;
+        check((1.0..=2.0).contains(&s.h_over_dx), || format!("sph.h_over_dx: {} is outside 1–2", s.h_over_dx))?;
+        check(s.cfl > 0.0 && s.cfl <= 1.0, || format!("sph.cfl: {} is outside (0, 1]", s.cfl))?;
+        check(s.neighbour_skin >= 0.0, || format!("sph.neighbour_skin: {} must be ≥ 0", s.neighbour_skin))?;
+        if let Some(p) = s.periodic_y {
+            let len = p[1] - p[0];
+            let need = 2.0 * s.h_over_dx * s.dx * (1.0 + s.neighbour_skin / 2.0);
+            check(len >= need, || {
+                format!("sph.periodic_y: period {len} m is shorter than the search radius {need:.4} m")
+            })?;
+        }
+        match &self.material {
+            MaterialConfig::Elastic { density, young, poisson } | MaterialConfig::DruckerPrager { density, young, poisson, .. } => {
+                check(*density > 0.0, || format!("material.density: {density} must be > 0"))?;
+                check(*young > 0.0, || format!("material.young: {young} must be > 0"))?;
+                check(*poisson > -1.0 && *poisson < 0.5, || format!("material.poisson: {poisson} is outside (−1, 0.5)"))?;
+            }
+        }
+        if let MaterialConfig::DruckerPrager { phi_deg, cohesion, psi_deg, .. } = &self.material {
+            check(*phi_deg >= 0.0 && *phi_deg < 90.0, || format!("material.phi_deg: {phi_deg} is outside 0–90"))?;
+            check(*cohesion >= 0.0, || format!("material.cohesion: {cohesion} must be ≥ 0"))?;
+            check(*psi_deg >= 0.0 && *psi_deg <= *phi_deg, || format!("material.psi_deg: {psi_deg} is outside 0–phi_deg"))?;
+        }
+        let c = &self.contact;
+        check(c.k1 > 0.0, || format!("contact.k1: {} must be > 0", c.k1))?;
+        check(c.damping_ratio >= 0.0, || format!("contact.damping_ratio: {} must be ≥ 0", c.damping_ratio))?;
+        for (i, w) in self.walls.iter().enumerate() {
+            let (name, mu) = match w {
+                WallConfig::Plane { name, friction, normal, .. } => {
+                    check(Vec3(*normal).norm() > 0.0, || format!("walls[{i}].normal: must be non-zero"))?;
+                    (name, *friction)
+                }
+                WallConfig::Box { name, friction, min, max, .. } => {
+                    check((0..3).all(|k| max[k] > min[k]), || format!("walls[{i}] ({name}): max must exceed min"))?;
+                    (name, *friction)
+                }
+            };
+            check(mu >= 0.0, || format!("walls[{i}] ({name}).friction: {mu} must be ≥ 0"))?;
+        }
+        Ok(())
+    }
+
+    /// Expand boxes into planes.
+    pub fn build_walls(&self) -> Vec<crate::contact::walls::Wall> {
+        use crate::contact::walls::Wall;
+        let mut out = Vec::new();
+        for w in &self.walls {
+            match w {
+                WallConfig::Plane { name, point, normal, friction, u_axis, u_range, v_range, motion } => {
+                    let mut wall = Wall::plane(name, Vec3(*point), Vec3(*normal), *friction);
+                    if let Some(u) = u_axis {
+                        let n = wall.normal;
+                        let u = Vec3(*u);
+                        wall.u_axis = (u - n * u.dot(n)).normalized();
+                        wall.v_axis = n.cross(wall.u_axis);
+                    }
+                    if u_range.is_some() || v_range.is_some() {
+                        let ur = u_range.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+                        let vr = v_range.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+                        wall.extent = Some([ur[0], ur[1], vr[0], vr[1]]);
+                    }
+                    wall.motion = MotionCurve(motion.clone());
+                    out.push(wall);
+                }
+                WallConfig::Box { name, min, max, friction, open_top, no_y_faces } => {
+                    let faces: [(&str, [f64; 3], [f64; 3]); 6] = [
+                        ("xmin", *min, [1.0, 0.0, 0.0]),
+                        ("xmax", *max, [-1.0, 0.0, 0.0]),
+                        ("ymin", *min, [0.0, 1.0, 0.0]),
+                        ("ymax", *max, [0.0, -1.0, 0.0]),
+                        ("zmin", *min, [0.0, 0.0, 1.0]),
+                        ("zmax", *max, [0.0, 0.0, -1.0]),
+                    ];
+                    for (tag, p, n) in faces {
+                        if (tag == "zmax" && *open_top) || (tag.starts_with('y') && *no_y_faces) {
+                            continue;
+                        }
+                        out.push(Wall::plane(&format!("{name}_{tag}"), Vec3(p), Vec3(n), *friction));
+                    }
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,32 @@
+//! SPH operators for elasto-plastic soil (`sph-fem.md` §A): the velocity gradient and
+//! continuity density rate (pass 1), and the symmetric momentum equation with artificial
+//! viscosity and artificial stress (pass 2). Each pass is one parallel loop over particles
+//! that gathers over the particle's neighbour row, so there are no write conflicts and the
+//! result does not depend on the thread count.
+
+pub mod artificial;
+pub mod gradient;
+pub mod momentum;
+
+use crate::math::Vec3;
+use crate::neighbors::NeighborList;
+
+/// Read-only view of what a pair loop needs.
+#[derive(Clone, Copy)]
+pub struct PairGeometry<'a> {
+    pub x: &'a [Vec3],
+    pub nl: &'a NeighborList,
+    /// Period along y (0 when not periodic).
+    pub period_y: f64,
+    pub h: f64,
+}
+
+impl PairGeometry<'_> {
+    /// x_ab = x_a − x_b (with the periodic image of b).
+    #[inline]
+    pub fn x_ab(&self, a: usize, b: u32, shift: i8) -> Vec3 {
+        let mut d = self.x[a] - self.x[b as usize];
+        d.0[1] -= shift as f64 * self.period_y;
+        d
+    }
+}
