@@ -103,12 +103,12 @@ pub struct ParticleInit {
 
 impl World {
     /// Build a world; the material initialises its state from the given stresses.
-    pub fn new(config: WorldConfig, init: ParticleInit) -> Result<World, Box<dyn std::error::Error>> {
+    pub fn new(config: WorldConfig, init: ParticleInit) -> Result<World, ConfigError> {
         config.validate()?;
         let material = Material::from_config(&config.material)?;
         let n = init.x.len();
         if init.volume.len() != n {
-            return Err(Box::new(ConfigError(format!("particles: {} volumes for {} positions", init.volume.len(), n))));
+            return Err(ConfigError(format!("particles: {} volumes for {} positions", init.volume.len(), n)));
         }
         let rho0 = config.material.density();
         let mass: Vec<f64> = init.volume.iter().map(|v| rho0 * v).collect();
@@ -129,7 +129,7 @@ impl World {
             let s0 = init.stress.get(i).copied().unwrap_or(Sym3::ZERO);
             let st = &mut p.state[i * sl..(i + 1) * sl];
             let s = with_material!(&material, m => m.init_state(&s0, st)).map_err(|e: MaterialError| {
-                Box::new(ConfigError(format!("particle {i}: initial state: {e}")))
+                ConfigError(format!("particle {i}: initial state: {e}"))
             })?;
             p.sigma[i] = s;
             p_max = p_max.max(-s.mean());

@@ -1,8 +1,280 @@
 //! Thin PyO3 binding of mesosph-core: module `mesosph._core`.
+//!
+//! Configuration crosses once as JSON (validated by pydantic, deserialised by serde); bulk
+//! data crosses as numpy arrays copied at output cadence; the GIL is released while Rust
+//! steps. Rust errors map to `ValueError` (bad input) and `InstabilityError` (a run that went
+//! unstable, with the step and the offending particles).
+
+use mesosph_core::config::Damping;
+use mesosph_core::math::{Sym3, Vec3};
+use mesosph_core::{ParticleInit, World, WorldConfig};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+create_exception!(_core, InstabilityError, PyRuntimeError, "The run went unstable (NaN, escape, runaway speed).");
+
+fn value_err(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn rows<const N: usize>(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; N]>> {
+    let s = a.shape();
+    if s[1] != N {
+        return Err(value_err(format!("{what}: expected shape (n, {N}), got ({}, {})", s[0], s[1])));
+    }
+    let v = a.as_array();
+    Ok((0..s[0]).map(|i| std::array::from_fn(|k| v[[i, k]])).collect())
+}
+
+/// A simulation world owned by Python.
+#[pyclass(module = "mesosph._core")]
+struct Simulation {
+    world: World,
+    /// Own thread pool when a thread count was requested (no global state).
+    pool: Option<rayon::ThreadPool>,
+}
+
+fn make_pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+    match threads {
+        None | Some(0) => Ok(None),
+        Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build().map(Some).map_err(value_err),
+    }
+}
+
+#[pymethods]
+impl Simulation {
+    /// Build from the physics config (JSON) and particle arrays.
+    #[new]
+    #[pyo3(signature = (config_json, x, volume, stress=None, velocity=None, threads=None))]
+    fn new(
+        config_json: &str,
+        x: PyReadonlyArray2<'_, f64>,
+        volume: PyReadonlyArray1<'_, f64>,
+        stress: Option<PyReadonlyArray2<'_, f64>>,
+        velocity: Option<PyReadonlyArray2<'_, f64>>,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let config = WorldConfig::from_json(config_json).map_err(value_err)?;
+        let init = ParticleInit {
+            x: rows::<3>(&x, "x")?.into_iter().map(Vec3).collect(),
+            volume: volume.as_array().to_vec(),
+            stress: match stress {
+                Some(s) => rows::<6>(&s, "stress")?.into_iter().map(Sym3).collect(),
+                None => Vec::new(),
+            },
+            velocity: match velocity {
+                Some(v) => rows::<3>(&v, "velocity")?.into_iter().map(Vec3).collect(),
+                None => Vec::new(),
+            },
+        };
+        let pool = make_pool(threads)?;
+        let world = match &pool {
+            Some(p) => p.install(|| World::new(config, init)),
+            None => World::new(config, init),
+        }
+        .map_err(value_err)?;
+        Ok(Simulation { world, pool })
+    }
+
+    /// Advance `n` steps with the GIL released.
+    fn advance(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+        let w = &mut self.world;
+        let pool = &self.pool;
+        py.allow_threads(|| match pool {
+            Some(p) => p.install(|| w.advance(n)),
+            None => w.advance(n),
+        })
+        .map_err(|e| {
+            let err = InstabilityError::new_err(e.to_string());
+            Python::with_gil(|py| {
+                let v = err.value(py);
+                let _ = v.setattr("step", e.step);
+                let _ = v.setattr("time", e.time);
+                let _ = v.setattr("particles", e.particles.clone());
+                let _ = v.setattr("count", e.count);
+                let _ = v.setattr("reason", e.reason.clone());
+            });
+            err
+        })
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.world.time
+    }
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.world.steps
+    }
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.world.dt
+    }
+    #[getter]
+    fn n_particles(&self) -> usize {
+        self.world.particles.len()
+    }
+    #[getter]
+    fn sound_speed(&self) -> f64 {
+        self.world.sound_speed
+    }
+    #[getter]
+    fn contact_stiffness(&self) -> f64 {
+        self.world.contact_law.k_n
+    }
+    #[getter]
+    fn ke_resets(&self) -> u64 {
+        self.world.ke_resets
+    }
+
+    /// Registered field names (core fields, then material diagnostics).
+    fn field_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = mesosph_core::particles::FIELDS.iter().map(|f| f.name.to_string()).collect();
+        v.extend(self.world.material.diag_names().iter().map(|s| s.to_string()));
+        v
+    }
+
+    /// One field as an (n, ncomp) array.
+    fn field<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (nc, data) = self
+            .world
+            .particles
+            .field(name, self.world.material.diag_names())
+            .ok_or_else(|| value_err(format!("unknown field '{name}'; known: {:?}", self.field_names())))?;
+        let n = self.world.particles.len();
+        PyArray1::from_vec(py, data).reshape([n, nc])
+    }
+
+    /// (kinetic, potential) energy in J.
+    fn energies(&self) -> (f64, f64) {
+        self.world.energies()
+    }
+
+    fn momentum(&self) -> [f64; 3] {
+        self.world.momentum().0
+    }
+
+    /// {wall name: (fx, fy, fz)} force of the soil on each wall (N).
+    fn wall_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, f) in self.world.wall_forces() {
+            d.set_item(name, f.0)?;
+        }
+        Ok(d)
+    }
+
+    /// {wall name: number of particles in contact}.
+    fn wall_contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (w, c) in self.world.walls.walls.iter().zip(&self.world.walls.n_contacts) {
+            d.set_item(&w.name, *c)?;
+        }
+        Ok(d)
+    }
+
+    /// Current rigid displacement of a wall (m).
+    fn wall_displacement(&self, name: &str) -> PyResult<[f64; 3]> {
+        self.world
+            .walls
+            .walls
+            .iter()
+            .find(|w| w.name == name)
+            .map(|w| w.displacement.0)
+            .ok_or_else(|| value_err(format!("no wall named '{name}'")))
+    }
+
+    /// Replace the velocity curve of a wall (rows [t, vx, vy, vz], absolute time).
+    fn set_wall_motion(&mut self, name: &str, rows: Vec<[f64; 4]>) -> PyResult<()> {
+        let w = self
+            .world
+            .walls
+            .walls
+            .iter_mut()
+            .find(|w| w.name == name)
+            .ok_or_else(|| value_err(format!("no wall named '{name}'")))?;
+        w.motion = mesosph_core::contact::walls::MotionCurve(rows);
+        Ok(())
+    }
+
+    #[getter]
+    fn max_penetration(&self) -> f64 {
+        self.world.walls.max_penetration
+    }
+
+    /// Set the stage damping from JSON, e.g. '{"type": "kinetic"}'.
+    fn set_damping(&mut self, json: &str) -> PyResult<()> {
+        let d: Damping = serde_json::from_str(json).map_err(|e| value_err(format!("damping: {e}")))?;
+        self.world.damping = d;
+        self.world.ke_prev = 0.0;
+        Ok(())
+    }
+
+    fn set_gravity(&mut self, g: [f64; 3]) {
+        self.world.config.gravity = g;
+    }
+
+    fn reset_displacement(&mut self) {
+        self.world.reset_displacement();
+    }
+
+    fn zero_velocities(&mut self) {
+        self.world.zero_velocities();
+    }
+
+    /// {stage name: seconds} of the stage timers.
+    fn timers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.world.timers.named() {
+            d.set_item(k, v)?;
+        }
+        Ok(d)
+    }
+
+    fn reset_timers(&mut self) {
+        self.world.timers = Default::default();
+    }
+
+    /// Mean number of neighbours within 2h, self included.
+    fn mean_neighbours(&self) -> f64 {
+        let w = &self.world;
+        w.scratch.nl.mean_count_within(&w.particles.x, 2.0 * w.h(), w.periodic())
+    }
+
+    /// Full state as bytes (versioned binary).
+    fn checkpoint<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.world.checkpoint_bytes())
+    }
+
+    /// Restore from `checkpoint()` bytes.
+    #[staticmethod]
+    #[pyo3(signature = (data, threads=None))]
+    fn from_checkpoint(data: &[u8], threads: Option<usize>) -> PyResult<Simulation> {
+        let pool = make_pool(threads)?;
+        let world = match &pool {
+            Some(p) => p.install(|| World::from_checkpoint(data)),
+            None => World::from_checkpoint(data),
+        }
+        .map_err(value_err)?;
+        Ok(Simulation { world, pool })
+    }
+
+    /// Number of threads this simulation steps with.
+    #[getter]
+    fn threads(&self) -> usize {
+        match &self.pool {
+            Some(p) => p.current_num_threads(),
+            None => rayon::current_num_threads(),
+        }
+    }
+}
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Simulation>()?;
+    m.add("InstabilityError", m.py().get_type::<InstabilityError>())?;
     Ok(())
 }

@@ -1,0 +1,54 @@
+"""Whole-run throughput benchmarks (`mesosph bench`): particle-steps per second.
+
+``block`` is the standard elastic block of ``../shared/peer/README.md`` (50,653 particles,
+h = 1.2Δx, fixed Δt = 0.25h/c0, 5 warm-up and 30 timed steps, only stepping timed), run with
+1 and 2 threads in the same process (each simulation owns its thread pool). With ``--peer``
+the PySPH script of ``../shared/peer/run.sh`` runs right after, so the ratio is measured in
+the same session.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import time
+from pathlib import Path
+
+from ._core import Simulation
+from .presets import preset
+from .scenarios import build
+
+
+def bench_block(threads: int, n: int = 37, warmup: int = 5, timed: int = 30, repeats: int = 3) -> dict:
+    case = preset("block", {"scenario": {"n": n}})
+    b = build(case)
+    best = []
+    for _ in range(repeats):
+        sim = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=threads)
+        sim.advance(warmup)
+        sim.reset_timers()
+        t0 = time.perf_counter()
+        sim.advance(timed)
+        dt = time.perf_counter() - t0
+        best.append(sim.n_particles * timed / dt)
+    best.sort()
+    return {
+        "case": "block",
+        "n_particles": sim.n_particles,
+        "threads": sim.threads,
+        "mean_neighbours_incl_self": sim.mean_neighbours(),
+        "particle_steps_per_s": best[len(best) // 2],
+        "all": best,
+        "timers_s": dict(sim.timers()),
+    }
+
+
+def run_peer(script: Path) -> float | None:
+    """Run ../shared/peer/run.sh and parse its particle-steps/s (None if it fails)."""
+    try:
+        out = subprocess.run(["bash", str(script)], capture_output=True, text=True, timeout=3600)
+    except Exception:
+        return None
+    m = re.search(r":\s*([0-9.eE+]+)\s*particle-steps/s", out.stdout)
+    return float(m.group(1)) if m else None

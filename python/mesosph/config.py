@@ -1,0 +1,305 @@
+"""Typed case files: one pydantic model, defaults in one place, models chosen by ``type``.
+
+A case is one TOML file. Unknown or misspelled keys, wrong types and out-of-range values are
+rejected before any work starts, with the key path and the allowed range
+(``material.alpha0_deg: 40 is outside 45–90``). The physics sections are mirrored by serde
+structs in ``crates/mesosph-core/src/config`` and cross to Rust once, as JSON.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+
+
+class CaseError(ValueError):
+    """A case that cannot run; the message names every offending key path."""
+
+
+def _range(lo: float | None, hi: float | None, lo_open: bool = False, hi_open: bool = False):
+    """Validator: value within [lo, hi] (open ends where asked), with a readable message."""
+
+    def check(v):
+        bad = (
+            lo is not None and (v <= lo if lo_open else v < lo)
+        ) or (hi is not None and (v >= hi if hi_open else v > hi))
+        if bad:
+            a = "(" if lo_open else "["
+            b = ")" if hi_open else "]"
+            lo_s = "−∞" if lo is None else f"{lo:g}"
+            hi_s = "∞" if hi is None else f"{hi:g}"
+            if lo is not None and hi is not None and not lo_open and not hi_open:
+                raise ValueError(f"{v:g} is outside {lo_s}–{hi_s}")
+            raise ValueError(f"{v:g} is outside {a}{lo_s}, {hi_s}{b}")
+        return v
+
+    return AfterValidator(check)
+
+
+Positive = Annotated[float, _range(0.0, None, lo_open=True)]
+NonNegative = Annotated[float, _range(0.0, None)]
+Fraction = Annotated[float, _range(0.0, 1.0)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+# --------------------------------------------------------------------------- run control
+class RunConfig(Strict):
+    name: str = "run"
+    #: steps per chunk between progress/criteria/series updates (fixed: results depend on it
+    #: only through where stages switch, never on wall-clock time)
+    chunk_steps: Annotated[int, Field(ge=1, le=100000)] = 50
+    #: threads per run (None = all cores)
+    threads: Annotated[int, Field(ge=1, le=1024)] | None = None
+    progress: bool = True
+
+
+class OutputConfig(Strict):
+    #: simulated seconds between VTU/npz snapshots (0 = only first and last)
+    snapshot_every: NonNegative = 0.05
+    #: chunks between checkpoints
+    checkpoint_every_chunks: Annotated[int, Field(ge=1)] = 20
+    vtu: bool = True
+
+
+# --------------------------------------------------------------------------- SPH
+class ArtificialViscosity(Strict):
+    alpha: NonNegative = 0.1
+    beta: NonNegative = 0.0
+
+
+class ArtificialStress(Strict):
+    enabled: bool = False
+    epsilon: Annotated[float, _range(0.0, 1.0)] = 0.5
+    exponent: Positive | None = None
+
+
+class SphConfig(Strict):
+    kernel: Literal["cubic_spline", "wendland_c2"] = "cubic_spline"
+    #: initial particle spacing Δx (m)
+    dx: Positive = 0.01
+    h_over_dx: Annotated[float, _range(1.0, 2.0)] = 1.2
+    cfl: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.2
+    fixed_dt: Positive | None = None
+    artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
+    artificial_stress: ArtificialStress = ArtificialStress()
+    gradient_correction: bool = True
+    density: Literal["continuity", "strain_rate"] = "continuity"
+    neighbour_skin: Annotated[float, _range(0.0, 1.0)] = 0.2
+
+
+# --------------------------------------------------------------------------- materials
+class Elastic(Strict):
+    type: Literal["elastic"]
+    density: Positive = 1600.0
+    young: Positive = 20e6
+    poisson: Annotated[float, _range(-1.0, 0.5, lo_open=True, hi_open=True)] = 0.3
+
+
+class DruckerPrager(Strict):
+    type: Literal["drucker_prager"]
+    density: Positive = 1600.0
+    young: Positive = 20e6
+    poisson: Annotated[float, _range(-1.0, 0.5, lo_open=True, hi_open=True)] = 0.3
+    phi_deg: Annotated[float, _range(0.0, 90.0, hi_open=True)] = 30.0
+    cohesion: NonNegative = 0.0
+    psi_deg: Annotated[float, _range(0.0, 90.0, hi_open=True)] = 0.0
+
+
+Material = Annotated[Union[Elastic, DruckerPrager], Field(discriminator="type")]
+
+
+# --------------------------------------------------------------------------- contact, limits
+class ContactConfig(Strict):
+    #: penalty scale k1 of k = k1·K·Δx (sph-fem.md §B3)
+    k1: Positive = 0.1
+    stiffness: Positive | None = None
+    tangential_ratio: Positive = 1.0
+    damping_ratio: NonNegative = 0.1
+    offset_over_dx: Fraction = 0.5
+
+
+class LimitsConfig(Strict):
+    max_speed: Positive = 50.0
+    #: margin around the scenario's container beyond which a particle counts as escaped (m)
+    escape_margin: NonNegative = 0.05
+
+
+class ExtraWall(Strict):
+    type: Literal["plane"] = "plane"
+    name: str
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    friction: NonNegative = 0.0
+
+
+# --------------------------------------------------------------------------- stages
+class DampingConfig(Strict):
+    type: Literal["none", "viscous", "local", "kinetic"] = "none"
+    #: viscous damping ratio ξ of c_d = ξ √(E/(ρh²))
+    xi: NonNegative = 0.02
+    #: Cundall local damping α
+    alpha: Fraction = 0.7
+
+    def to_rust(self) -> dict:
+        if self.type == "viscous":
+            return {"type": "viscous", "xi": self.xi}
+        if self.type == "local":
+            return {"type": "local", "alpha": self.alpha}
+        return {"type": self.type}
+
+
+class UntilConfig(Strict):
+    #: stop the stage once E_k/E_p falls below this (checked every chunk)
+    ke_ratio: Positive | None = None
+    #: ... but not before this much simulated time
+    min_time: NonNegative = 0.0
+
+
+class StageConfig(Strict):
+    name: str
+    duration: Positive
+    damping: DampingConfig = DampingConfig()
+    until: UntilConfig = UntilConfig()
+    #: reset the displacement reference and zero the velocities when the stage ends
+    reset_after: bool = False
+
+
+# --------------------------------------------------------------------------- scenarios
+class ColumnScenario(Strict):
+    """T1/T1b: a laterally confined column under gravity (sph-fem.md §E3)."""
+
+    type: Literal["column"]
+    width: Positive = 0.1
+    height: Positive = 1.0
+    #: initial stress: zero (gravity applied suddenly) or geostatic with lateral ratio k0
+    initial_stress: Literal["zero", "geostatic"] = "zero"
+    k0: Annotated[float, _range(0.0, 2.0)] = 0.5
+
+
+class CollapseScenario(Strict):
+    """T3: Bui et al. 2008 aluminium-bar collapse, plane strain as a periodic slab."""
+
+    type: Literal["collapse"]
+    length: Positive = 0.2
+    height: Positive = 0.1
+    #: slab thickness in particle spacings (periodic in y)
+    layers: Annotated[int, Field(ge=4, le=64)] = 4
+    floor_friction: NonNegative = 0.5
+    k0: Annotated[float, _range(0.0, 2.0)] = 0.66
+
+
+class BlockScenario(Strict):
+    """The standard elastic block of ../shared/peer/README.md (free surfaces, no walls)."""
+
+    type: Literal["block"]
+    n: Annotated[int, Field(ge=2, le=200)] = 37
+    #: velocity amplitude U / c0
+    amplitude: Positive = 0.01
+
+
+Scenario = Annotated[Union[ColumnScenario, CollapseScenario, BlockScenario], Field(discriminator="type")]
+
+
+class Case(Strict):
+    run: RunConfig = RunConfig()
+    output: OutputConfig = OutputConfig()
+    sph: SphConfig = SphConfig()
+    material: Material
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    contact: ContactConfig = ContactConfig()
+    limits: LimitsConfig = LimitsConfig()
+    walls: list[ExtraWall] = []
+    scenario: Scenario
+    #: stages in order; empty = the scenario's defaults
+    stages: list[StageConfig] = []
+
+
+# --------------------------------------------------------------------------- loading
+def _all_field_names(model: type[BaseModel], seen: set | None = None) -> set[str]:
+    seen = set() if seen is None else seen
+    names: set[str] = set()
+    if model in seen:
+        return names
+    seen.add(model)
+    for name, f in model.model_fields.items():
+        names.add(name)
+        for t in _types_in(f.annotation):
+            if isinstance(t, type) and issubclass(t, BaseModel):
+                names |= _all_field_names(t, seen)
+    return names
+
+
+def _types_in(ann) -> list:
+    out = [ann]
+    for a in getattr(ann, "__args__", ()) or ():
+        out += _types_in(a)
+    meta = getattr(ann, "__metadata__", None)
+    if meta is not None:
+        out += _types_in(ann.__origin__)
+    return out
+
+
+def format_errors(err: ValidationError, root: type[BaseModel] = Case) -> str:
+    """One line per problem: ``key.path: message``."""
+    known = sorted(_all_field_names(root))
+    lines = []
+    for e in err.errors():
+        loc = [str(p) for p in e["loc"] if not (isinstance(p, str) and p in {"elastic", "drucker_prager", "column", "collapse", "block", "trapdoor", "h3d", "function-after"})]
+        # pydantic puts the union tag in the path; drop tags and list indices stay as [i]
+        path = ""
+        for p in loc:
+            path += f"[{p}]" if p.isdigit() else (("." if path else "") + p)
+        kind = e["type"]
+        if kind == "extra_forbidden":
+            key = loc[-1] if loc else "?"
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            msg = f"unknown key{hint}"
+        elif kind == "value_error":
+            msg = str(e["ctx"]["error"])
+        elif kind == "missing":
+            msg = "required key is missing"
+        elif kind in ("union_tag_invalid", "union_tag_not_found"):
+            tags = e.get("ctx", {}).get("expected_tags", "")
+            msg = f"unknown type {e.get('input')!r}; allowed: {tags}" if kind == "union_tag_invalid" else f"missing 'type'; allowed: {tags}"
+        else:
+            msg = f"{e['msg']} (got {e.get('input')!r})"
+        lines.append(f"{path or '<case>'}: {msg}")
+    return "\n".join(lines)
+
+
+def parse_case(data: dict[str, Any]) -> Case:
+    """Validate a case given as a dict; raises :class:`CaseError`."""
+    try:
+        case = Case.model_validate(data)
+    except ValidationError as e:
+        raise CaseError(format_errors(e)) from None
+    from .scenarios import check_case
+
+    check_case(case)
+    return case
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a TOML case file; raises :class:`CaseError`."""
+    p = Path(path)
+    if not p.exists():
+        raise CaseError(f"{p}: no such case file")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise CaseError(f"{p}: not valid TOML: {e}") from None
+    return parse_case(data)
+
+
+def case_to_dict(case: Case) -> dict:
+    """The fully resolved case (every default filled in), TOML-serialisable."""
+    d = case.model_dump(mode="json", exclude_none=True)
+    return d

@@ -1,0 +1,118 @@
+"""Run-folder writers: atomic files, VTU snapshots with a ParaView ``.pvd`` series, CSV series.
+
+Every file is written to a temporary name in the same folder and renamed into place, so a
+crash never leaves a half-written snapshot, checkpoint or table.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+#: Voigt (11, 22, 33, 23, 13, 12) -> ParaView symmetric tensor order (XX, YY, ZZ, XY, YZ, XZ)
+VOIGT_TO_PARAVIEW = [0, 1, 2, 5, 3, 4]
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
+def atomic_write_json(path: Path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+def write_vtu(path: Path, fields: dict[str, np.ndarray]) -> None:
+    """Particles as VTK vertices; every registered field becomes point data."""
+    import meshio
+
+    pts = fields["position"]
+    n = len(pts)
+    data = {}
+    for name, arr in fields.items():
+        if name == "position":
+            continue
+        a = np.asarray(arr, float)
+        if a.ndim == 2 and a.shape[1] == 1:
+            a = a[:, 0]
+        elif a.ndim == 2 and a.shape[1] == 6:
+            a = a[:, VOIGT_TO_PARAVIEW]
+        data[name] = a
+    mesh = meshio.Mesh(pts, [("vertex", np.arange(n).reshape(-1, 1))], point_data=data)
+    buf = io.BytesIO()
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp.vtu")
+    meshio.write(tmp, mesh, file_format="vtu", binary=True, compression=None)
+    os.replace(tmp, path)
+    del buf
+
+
+def write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
+    """A ParaView collection of (time, file) entries."""
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+    for t, f in entries:
+        lines.append(f'    <DataSet timestep="{t:.9g}" group="" part="0" file="{f}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    atomic_write_text(path, "\n".join(lines))
+
+
+class Series:
+    """An append-only CSV time series that can be truncated back to a checkpoint."""
+
+    def __init__(self, path: Path, columns: list[str]):
+        self.path = Path(path)
+        self.columns = columns
+        if not self.path.exists():
+            atomic_write_text(self.path, ",".join(columns) + "\n")
+
+    def append(self, row: dict) -> None:
+        with open(self.path, "a", newline="") as f:
+            w = csv.writer(f)
+            w.writerow([_fmt(row.get(c, "")) for c in self.columns])
+
+    def rows(self) -> int:
+        with open(self.path) as f:
+            return sum(1 for _ in f) - 1
+
+    def truncate(self, n_rows: int) -> None:
+        """Keep the header and the first ``n_rows`` rows (used on resume)."""
+        with open(self.path) as f:
+            lines = f.readlines()
+        atomic_write_text(self.path, "".join(lines[: n_rows + 1]))
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def read_series(path: Path) -> dict[str, np.ndarray]:
+    """Read a series CSV into columns of floats."""
+    with open(path) as f:
+        r = csv.reader(f)
+        header = next(r)
+        rows = [[float(v) if v not in ("",) else np.nan for v in row] for row in r]
+    arr = np.array(rows, float).reshape(-1, len(header))
+    return {h: arr[:, i] for i, h in enumerate(header)}

@@ -1,0 +1,297 @@
+"""Run a case into a run folder: stages, series, snapshots, checkpoints, resume.
+
+The folder carries its own metadata (architecture habit 13)::
+
+    case.resolved.toml   the fully resolved case        meta.json     version, git hash, timings
+    series/main.csv      time series (energies, wall forces, scenario measurements)
+    vtu/*.vtu + run.pvd  ParaView snapshots             snapshots/*.npz  the same as arrays
+    checkpoint/          last good checkpoint + runner state   summary.json  results
+    failure.json         only when the run went unstable
+
+Stages advance in fixed chunks of ``run.chunk_steps`` steps; criteria, series rows,
+snapshots and checkpoints happen at chunk ends only, so a resumed run retraces the
+uninterrupted one exactly (``mesosph run --resume DIR``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import subprocess
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from . import __version__
+from ._core import InstabilityError, Simulation
+from .config import Case, CaseError, case_to_dict, parse_case
+from .outputs import Series, atomic_write_bytes, atomic_write_json, atomic_write_text, write_pvd, write_vtu
+from .scenarios import build
+
+
+class RunFailed(RuntimeError):
+    """The run stopped (instability); the folder keeps its last checkpoint and all output."""
+
+
+@dataclass
+class RunnerState:
+    """Everything besides the world needed to continue a run exactly."""
+
+    stage_index: int = 0
+    stage_t0: float = 0.0
+    chunks: int = 0
+    next_snapshot: float = 0.0
+    snapshots: list = field(default_factory=list)  # [(time, vtu name, npz name)]
+    series_rows: int = 0
+    stage_log: list = field(default_factory=list)
+    wall_time: float = 0.0
+    #: the current stage's damping has been set (a resumed run must not reset it)
+    stage_started: bool = False
+    done: bool = False
+
+
+def git_hash() -> str:
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() or "unknown"
+    except Exception:
+        return "unknown"
+
+
+class Runner:
+    """Drives one :class:`~mesosph._core.Simulation` through the stages of a case."""
+
+    def __init__(self, case: Case, out: Path, *, resume: bool = False, force: bool = False,
+                 threads: int | None = None, progress: bool | None = None):
+        self.out = Path(out)
+        self.threads = threads or case.run.threads
+        self.progress = case.run.progress if progress is None else progress
+        ck = self.out / "checkpoint" / "latest.json"
+        if resume:
+            if not ck.exists():
+                raise CaseError(f"{self.out}: nothing to resume (no checkpoint/latest.json)")
+            import tomllib
+
+            case = parse_case(tomllib.loads((self.out / "case.resolved.toml").read_text()))
+        elif (self.out / "meta.json").exists() and not force:
+            raise CaseError(f"{self.out}: a run folder already exists; use --resume to continue it or --force to overwrite")
+        self.case = case
+        self.built = build(case)
+        for d in ("series", "vtu", "snapshots", "checkpoint"):
+            (self.out / d).mkdir(parents=True, exist_ok=True)
+        if resume:
+            info = json.loads(ck.read_text())
+            self.state = RunnerState(**info["state"])
+            data = (self.out / "checkpoint" / info["file"]).read_bytes()
+            self.sim = Simulation.from_checkpoint(data, threads=self.threads)
+            self.meta = json.loads((self.out / "meta.json").read_text())
+            self.meta["resumed"] = self.meta.get("resumed", 0) + 1
+        else:
+            for f in (self.out / "failure.json", self.out / "summary.json"):
+                f.unlink(missing_ok=True)
+            atomic_write_text(self.out / "case.resolved.toml", tomli_w.dumps(case_to_dict(case)))
+            b = self.built
+            self.sim = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=self.threads)
+            self.state = RunnerState()
+            self.meta = {
+                "mesosph_version": __version__,
+                "git_hash": git_hash(),
+                "python": platform.python_version(),
+                "machine": platform.machine(),
+                "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                "threads": self.sim.threads,
+                "n_particles": self.sim.n_particles,
+            }
+            for f in (self.out / "series" / "main.csv",):
+                f.unlink(missing_ok=True)
+        atomic_write_json(self.out / "meta.json", self.meta)
+        self.walls = list(self.sim.wall_forces().keys())
+        extra = list(self.built.measure(self.sim).keys()) if self.built.measure else []
+        cols = ["time", "step", "dt", "stage", "kinetic_energy", "potential_energy", "ke_ratio"]
+        cols += [f"{w}_{c}" for w in self.walls for c in ("fx", "fy", "fz")] + extra
+        self.series = Series(self.out / "series" / "main.csv", cols)
+        if resume:
+            self.series.truncate(self.state.series_rows)
+
+    # ------------------------------------------------------------------ pieces
+    def _row(self, stage: str) -> dict:
+        s = self.sim
+        ek, ep = s.energies()
+        row = {"time": s.time, "step": s.steps, "dt": s.dt, "stage": stage, "kinetic_energy": ek,
+               "potential_energy": ep, "ke_ratio": ek / ep if ep > 0 else float("nan")}
+        for w, f in s.wall_forces().items():
+            row[f"{w}_fx"], row[f"{w}_fy"], row[f"{w}_fz"] = f
+        if self.built.measure:
+            row.update(self.built.measure(s))
+        return row
+
+    def snapshot(self) -> None:
+        s = self.sim
+        k = len(self.state.snapshots)
+        names = s.field_names()
+        fields = {n: s.field(n) for n in names}
+        vtu = f"snap_{k:06d}.vtu"
+        npz = f"snap_{k:06d}.npz"
+        if self.case.output.vtu:
+            write_vtu(self.out / "vtu" / vtu, fields)
+        x = fields["position"]
+        u = fields["displacement"]
+        import io as _io
+
+        buf = _io.BytesIO()
+        np.savez_compressed(buf, x=x, x0=x - u, u=u, sigma=fields["stress"], eps_pl=fields["plastic_strain"][:, 0],
+                            time=s.time, **{n: fields[n] for n in names if n not in ("position", "displacement", "stress")})
+        atomic_write_bytes(self.out / "snapshots" / npz, buf.getvalue())
+        self.state.snapshots.append((s.time, vtu, npz))
+        if self.case.output.vtu:
+            write_pvd(self.out / "run.pvd", [(t, f"vtu/{v}") for t, v, _ in self.state.snapshots])
+
+    def checkpoint(self) -> None:
+        ck = self.out / "checkpoint"
+        name = f"ckpt_{self.state.chunks:09d}.bin"
+        atomic_write_bytes(ck / name, self.sim.checkpoint())
+        self.state.series_rows = self.series.rows()
+        old = ck / "latest.json"
+        prev = json.loads(old.read_text())["file"] if old.exists() else None
+        atomic_write_json(old, {"file": name, "state": asdict(self.state)})
+        if prev and prev != name:
+            (ck / prev).unlink(missing_ok=True)
+
+    def _fail(self, e: Exception) -> RunFailed:
+        s = self.sim
+        ids = list(getattr(e, "particles", []))
+        x = s.field("position")
+        v = s.field("velocity")
+        report = {
+            "reason": getattr(e, "reason", str(e)),
+            "step": getattr(e, "step", s.steps),
+            "time": getattr(e, "time", s.time),
+            "count": getattr(e, "count", len(ids)),
+            "particles": [{"id": int(i), "position": x[i].tolist(), "velocity": v[i].tolist()} for i in ids],
+            "last_checkpoint": (self.out / "checkpoint" / "latest.json").exists(),
+        }
+        atomic_write_json(self.out / "failure.json", report)
+        return RunFailed(f"{e}\nreport: {self.out / 'failure.json'}; last good checkpoint kept in {self.out / 'checkpoint'}")
+
+    # ------------------------------------------------------------------ main loop
+    def run(self) -> dict:
+        st = self.state
+        stages = self.built.stages
+        chunk = self.case.run.chunk_steps
+        every = self.case.output.snapshot_every
+        t_start = time.perf_counter()
+        total = sum(s.duration for s in stages)
+        bar = _Progress(self.progress, total, f"{self.case.run.name}")
+        try:
+            if not st.snapshots:
+                self.snapshot()
+                st.next_snapshot = self.sim.time + every if every > 0 else math.inf
+                self.checkpoint()
+            while st.stage_index < len(stages):
+                stage = stages[st.stage_index]
+                if not st.stage_started:
+                    self.sim.set_damping(json.dumps(stage.damping.to_rust()))
+                    st.stage_started = True
+                t_end = st.stage_t0 + stage.duration
+                reason = "duration"
+                while self.sim.time < t_end - 1e-12:
+                    dt = max(self.sim.dt, 1e-30)
+                    n = max(1, min(chunk, math.ceil((t_end - self.sim.time) / dt)))
+                    try:
+                        self.sim.advance(n)
+                    except InstabilityError as e:
+                        raise self._fail(e) from None
+                    st.chunks += 1
+                    row = self._row(stage.name)
+                    self.series.append(row)
+                    bar.update(sum(s.duration for s in stages[: st.stage_index]) + self.sim.time - st.stage_t0, stage.name)
+                    if self.sim.time >= st.next_snapshot:
+                        self.snapshot()
+                        st.next_snapshot += every
+                    u = stage.until
+                    if u.ke_ratio is not None and self.sim.time - st.stage_t0 >= u.min_time and row["ke_ratio"] < u.ke_ratio:
+                        reason = f"ke_ratio < {u.ke_ratio:g}"
+                        break
+                    if st.chunks % self.case.output.checkpoint_every_chunks == 0:
+                        st.wall_time += time.perf_counter() - t_start
+                        t_start = time.perf_counter()
+                        self.checkpoint()
+                st.stage_log.append({"name": stage.name, "t_start": st.stage_t0, "t_end": self.sim.time, "ended_by": reason})
+                if stage.reset_after:
+                    self.sim.reset_displacement()
+                    self.sim.zero_velocities()
+                st.stage_index += 1
+                st.stage_t0 = self.sim.time
+                st.stage_started = False
+            if not st.done:
+                self.snapshot()
+                st.done = True
+            st.wall_time += time.perf_counter() - t_start
+            t_start = time.perf_counter()
+            self.checkpoint()
+        finally:
+            bar.close()
+        return self.summarize()
+
+    def summarize(self) -> dict:
+        s = self.sim
+        summary = {
+            "n_particles": s.n_particles,
+            "n_steps": s.steps,
+            "time": s.time,
+            "wall_time_s": self.state.wall_time,
+            "particle_steps_per_s": s.n_particles * s.steps / max(self.state.wall_time, 1e-9),
+            "threads": s.threads,
+            "stages": self.state.stage_log,
+            "timers_s": dict(s.timers()),
+            "max_penetration_m": s.max_penetration,
+        }
+        if self.built.finalize:
+            summary.update(self.built.finalize(s, self.out))
+        summary.update({"geometry": self.built.geometry})
+        atomic_write_json(self.out / "summary.json", summary)
+        self.meta["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        self.meta["wall_time_s"] = self.state.wall_time
+        atomic_write_json(self.out / "meta.json", self.meta)
+        return summary
+
+
+class _Progress:
+    """A rich progress bar over simulated time with ETA (silent when disabled)."""
+
+    def __init__(self, enabled: bool, total: float, name: str):
+        self.p = None
+        if not enabled:
+            return
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        self.p = Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+                          TextColumn("t={task.completed:.4g}/{task.total:.4g} s"), TimeElapsedColumn(),
+                          TextColumn("ETA"), TimeRemainingColumn())
+        self.p.start()
+        self.name = name
+        self.task = self.p.add_task(name, total=total)
+
+    def update(self, done: float, stage: str) -> None:
+        if self.p:
+            self.p.update(self.task, completed=done, description=f"{self.name} [{stage}]")
+
+    def close(self) -> None:
+        if self.p:
+            self.p.stop()
+
+
+def run_case(case: Case, out: str | os.PathLike, **kw) -> dict:
+    """Run a validated case into ``out``; returns the summary."""
+    return Runner(case, Path(out), **kw).run()
+
+
+def resume(out: str | os.PathLike, **kw) -> dict:
+    """Continue a killed run from its last checkpoint."""
+    return Runner(None, Path(out), resume=True, **kw).run()  # type: ignore[arg-type]

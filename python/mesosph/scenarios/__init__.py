@@ -1,0 +1,43 @@
+"""Scenarios: each turns a validated case into particles, walls, initial stress and stages.
+
+``build(case)`` dispatches on ``case.scenario.type``; ``check_case`` runs the cross-field
+checks that a single-field validator cannot (they run before any work starts).
+"""
+
+from __future__ import annotations
+
+from ..config import Case, CaseError
+from . import block, collapse, column
+from .base import Built
+
+_BUILDERS = {"column": column.build, "collapse": collapse.build, "block": block.build}
+
+
+def build(case: Case) -> Built:
+    return _BUILDERS[case.scenario.type](case)
+
+
+def check_case(case: Case) -> None:
+    """Cross-field checks with key paths; raises CaseError."""
+    errs = []
+    sc = case.scenario
+    dx = case.sph.dx
+    if sc.type == "column":
+        if sc.width < dx:
+            errs.append(f"scenario.width: {sc.width:g} m is smaller than sph.dx = {dx:g} m")
+        if sc.height < 4 * dx:
+            errs.append(f"scenario.height: {sc.height:g} m holds fewer than 4 particles of sph.dx = {dx:g} m")
+    if sc.type == "collapse" and sc.height < 4 * dx:
+        errs.append(f"scenario.height: {sc.height:g} m holds fewer than 4 particles of sph.dx = {dx:g} m")
+    if sc.type == "collapse" and sc.layers * dx < 2 * case.sph.h_over_dx * dx * (1 + case.sph.neighbour_skin / 2):
+        errs.append(f"scenario.layers: {sc.layers} spacings is thinner than the kernel support")
+    if case.material.type == "drucker_prager" and case.material.psi_deg > case.material.phi_deg:
+        errs.append(f"material.psi_deg: {case.material.psi_deg:g} exceeds material.phi_deg = {case.material.phi_deg:g}")
+    names = [s.name for s in case.stages]
+    if len(set(names)) != len(names):
+        errs.append(f"stages: stage names must be unique, got {names}")
+    if errs:
+        raise CaseError("\n".join(errs))
+
+
+__all__ = ["Built", "build", "check_case"]

@@ -1,0 +1,70 @@
+"""What a scenario hands to the runner: the Rust world config, particle arrays, stages,
+and per-chunk measurements."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..config import Case, StageConfig
+
+
+@dataclass
+class Built:
+    #: physics config for the Rust world (serde ``WorldConfig``)
+    world: dict
+    x: np.ndarray
+    volume: np.ndarray
+    stress: np.ndarray | None
+    velocity: np.ndarray | None
+    stages: list[StageConfig]
+    #: measurement columns added to ``series/main.csv`` every chunk: sim -> {name: value}
+    measure: Callable[[object], dict] | None = None
+    #: scenario results for ``summary.json``: (sim, run_dir) -> dict
+    finalize: Callable[[object, object], dict] | None = None
+    #: free-form geometry for post-processing
+    geometry: dict = field(default_factory=dict)
+
+
+def lattice(nx: int, ny: int, nz: int, dx: float, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Cell-centred simple-cubic lattice, x fastest-varying last (i, j, k) -> row."""
+    i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
+    pts = np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1).astype(float)
+    return (pts + 0.5) * dx + np.asarray(origin, float)
+
+
+def geostatic_stress(z: np.ndarray, top: float, gamma: float, k0: float) -> np.ndarray:
+    """σzz = −γ(top − z), σxx = σyy = k0 σzz (tension positive, Voigt order)."""
+    s = np.zeros((len(z), 6))
+    szz = -gamma * np.clip(top - z, 0.0, None)
+    s[:, 0] = k0 * szz
+    s[:, 1] = k0 * szz
+    s[:, 2] = szz
+    return s
+
+
+def world_config(case: Case, walls: list[dict], domain: tuple | None = None, periodic_y=None) -> dict:
+    """The serde WorldConfig from the validated case plus scenario walls."""
+    sph = case.sph.model_dump(mode="json", exclude_none=True)
+    if periodic_y is not None:
+        sph["periodic_y"] = list(periodic_y)
+    limits = {"max_speed": case.limits.max_speed}
+    if domain is not None:
+        m = case.limits.escape_margin
+        limits["domain_min"] = [v - m for v in domain[0]]
+        limits["domain_max"] = [v + m for v in domain[1]]
+    extra = [w.model_dump(mode="json") for w in case.walls]
+    return {
+        "sph": sph,
+        "material": case.material.model_dump(mode="json", exclude_none=True),
+        "gravity": list(case.gravity),
+        "contact": case.contact.model_dump(mode="json", exclude_none=True),
+        "walls": walls + extra,
+        "limits": limits,
+    }
+
+
+def stages_or_default(case: Case, default: list[StageConfig]) -> list[StageConfig]:
+    return list(case.stages) if case.stages else default
