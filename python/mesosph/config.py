@@ -27,6 +27,8 @@ def _range(lo: float | None, hi: float | None, lo_open: bool = False, hi_open: b
         bad = (
             lo is not None and (v <= lo if lo_open else v < lo)
         ) or (hi is not None and (v >= hi if hi_open else v > hi))
+        if bad and hi is None:
+            raise ValueError(f"{v:g} must be {'>' if lo_open else '≥'} {lo:g}")
         if bad:
             a = "(" if lo_open else "["
             b = ")" if hi_open else "]"
@@ -268,7 +270,8 @@ def format_errors(err: ValidationError, root: type[BaseModel] = Case) -> str:
             msg = "required key is missing"
         elif kind in ("union_tag_invalid", "union_tag_not_found"):
             tags = e.get("ctx", {}).get("expected_tags", "")
-            msg = f"unknown type {e.get('input')!r}; allowed: {tags}" if kind == "union_tag_invalid" else f"missing 'type'; allowed: {tags}"
+            got = e.get("ctx", {}).get("tag", e.get("input"))
+            msg = f"unknown type {got!r}; allowed: {tags}" if kind == "union_tag_invalid" else f"missing 'type'; allowed: {tags}"
         else:
             msg = f"{e['msg']} (got {e.get('input')!r})"
         lines.append(f"{path or '<case>'}: {msg}")

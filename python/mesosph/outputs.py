@@ -109,10 +109,16 @@ def _fmt(v) -> str:
 
 
 def read_series(path: Path) -> dict[str, np.ndarray]:
-    """Read a series CSV into columns of floats."""
+    """Read a series CSV: numeric columns as float arrays, others (the stage name) as str."""
     with open(path) as f:
         r = csv.reader(f)
         header = next(r)
-        rows = [[float(v) if v not in ("",) else np.nan for v in row] for row in r]
-    arr = np.array(rows, float).reshape(-1, len(header))
-    return {h: arr[:, i] for i, h in enumerate(header)}
+        rows = list(r)
+    out = {}
+    for i, h in enumerate(header):
+        col = [row[i] for row in rows]
+        try:
+            out[h] = np.array([float(v) if v != "" else np.nan for v in col], float)
+        except ValueError:
+            out[h] = np.array(col, dtype=object)
+    return out

@@ -70,8 +70,6 @@ class Runner:
     def __init__(self, case: Case, out: Path, *, resume: bool = False, force: bool = False,
                  threads: int | None = None, progress: bool | None = None):
         self.out = Path(out)
-        self.threads = threads or case.run.threads
-        self.progress = case.run.progress if progress is None else progress
         ck = self.out / "checkpoint" / "latest.json"
         if resume:
             if not ck.exists():
@@ -82,6 +80,8 @@ class Runner:
         elif (self.out / "meta.json").exists() and not force:
             raise CaseError(f"{self.out}: a run folder already exists; use --resume to continue it or --force to overwrite")
         self.case = case
+        self.threads = threads or case.run.threads
+        self.progress = case.run.progress if progress is None else progress
         self.built = build(case)
         for d in ("series", "vtu", "snapshots", "checkpoint"):
             (self.out / d).mkdir(parents=True, exist_ok=True)
@@ -97,7 +97,10 @@ class Runner:
                 f.unlink(missing_ok=True)
             atomic_write_text(self.out / "case.resolved.toml", tomli_w.dumps(case_to_dict(case)))
             b = self.built
-            self.sim = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=self.threads)
+            try:
+                self.sim = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=self.threads)
+            except ValueError as e:
+                raise CaseError(str(e)) from None
             self.state = RunnerState()
             self.meta = {
                 "mesosph_version": __version__,
@@ -180,8 +183,11 @@ class Runner:
         return RunFailed(f"{e}\nreport: {self.out / 'failure.json'}; last good checkpoint kept in {self.out / 'checkpoint'}")
 
     # ------------------------------------------------------------------ main loop
-    def run(self) -> dict:
+    def run(self, max_chunks: int | None = None) -> dict | None:
+        """Run to the end (returns the summary), or stop after ``max_chunks`` chunks of this
+        call as if killed (returns None; continue with ``resume``)."""
         st = self.state
+        chunks_here = 0
         stages = self.built.stages
         chunk = self.case.run.chunk_steps
         every = self.case.output.snapshot_every
@@ -208,6 +214,7 @@ class Runner:
                     except InstabilityError as e:
                         raise self._fail(e) from None
                     st.chunks += 1
+                    chunks_here += 1
                     row = self._row(stage.name)
                     self.series.append(row)
                     bar.update(sum(s.duration for s in stages[: st.stage_index]) + self.sim.time - st.stage_t0, stage.name)
@@ -222,6 +229,8 @@ class Runner:
                         st.wall_time += time.perf_counter() - t_start
                         t_start = time.perf_counter()
                         self.checkpoint()
+                    if max_chunks is not None and chunks_here >= max_chunks:
+                        return None
                 st.stage_log.append({"name": stage.name, "t_start": st.stage_t0, "t_end": self.sim.time, "ended_by": reason})
                 if stage.reset_after:
                     self.sim.reset_displacement()

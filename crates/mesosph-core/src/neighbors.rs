@@ -10,20 +10,55 @@ use crate::math::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Periodicity along y: positions live in [y0, y0 + length).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PeriodicY {
-    pub y0: f64,
-    pub length: f64,
+/// Periodicity along x and/or y: positions live in [lo, lo + length) on a periodic axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Periodic {
+    /// (lo, length) per axis x, y, z; None = not periodic.
+    pub axes: [Option<(f64, f64)>; 3],
 }
 
-impl PeriodicY {
-    /// Wrap a coordinate into [y0, y0 + length).
-    #[inline]
-    pub fn wrap(&self, y: f64) -> f64 {
-        let t = (y - self.y0).rem_euclid(self.length);
-        self.y0 + t
+impl Periodic {
+    pub fn is_none(&self) -> bool {
+        self.axes.iter().all(|a| a.is_none())
     }
+    /// Wrap a position into the periodic cell.
+    #[inline]
+    pub fn wrap(&self, mut x: Vec3) -> Vec3 {
+        for k in 0..3 {
+            if let Some((lo, len)) = self.axes[k] {
+                x.0[k] = lo + (x.0[k] - lo).rem_euclid(len);
+            }
+        }
+        x
+    }
+    /// Period lengths (0 on non-periodic axes).
+    #[inline]
+    pub fn lengths(&self) -> [f64; 3] {
+        [0, 1, 2].map(|k| self.axes[k].map(|a| a.1).unwrap_or(0.0))
+    }
+    /// Minimum-image difference.
+    #[inline]
+    pub fn min_image(&self, mut d: Vec3) -> Vec3 {
+        for k in 0..3 {
+            if let Some((_, len)) = self.axes[k] {
+                d.0[k] -= len * (d.0[k] / len).round();
+            }
+        }
+        d
+    }
+}
+
+/// Encode per-axis image shifts (−1, 0, +1) of x and y into one byte; z is never shifted.
+#[inline]
+pub fn encode_shift(sx: i8, sy: i8) -> i8 {
+    (sx + 1) * 3 + (sy + 1) - 4
+}
+
+/// Decode [`encode_shift`].
+#[inline]
+pub fn decode_shift(code: i8) -> (f64, f64) {
+    let c = code + 4;
+    ((c / 3 - 1) as f64, (c % 3 - 1) as f64)
 }
 
 /// Neighbour lists (scratch owned by the stepper).
@@ -33,7 +68,7 @@ pub struct NeighborList {
     pub start: Vec<usize>,
     /// Neighbour indices (self excluded unless it is a periodic image).
     pub index: Vec<u32>,
-    /// Periodic image shift along y of each entry (−1, 0, +1).
+    /// Periodic image shift of each entry ([`encode_shift`]; 0 = no shift).
     pub shift: Vec<i8>,
     /// Search radius used at the last build (2h + skin).
     pub radius: f64,
@@ -73,22 +108,18 @@ impl Grid {
 
 impl NeighborList {
     /// True when some particle moved more than skin/2 since the last build.
-    pub fn needs_rebuild(&self, x: &[Vec3], skin: f64, periodic: Option<PeriodicY>) -> bool {
+    pub fn needs_rebuild(&self, x: &[Vec3], skin: f64, periodic: Periodic) -> bool {
         if self.x_build.len() != x.len() || self.builds == 0 {
             return true;
         }
         let lim2 = (0.5 * skin) * (0.5 * skin);
         x.par_iter().zip(self.x_build.par_iter()).any(|(a, b)| {
-            let mut d = *a - *b;
-            if let Some(p) = periodic {
-                d.0[1] -= p.length * (d.0[1] / p.length).round();
-            }
-            d.norm2() > lim2
+            periodic.min_image(*a - *b).norm2() > lim2
         })
     }
 
     /// Build the lists from positions `x` with search radius `radius`.
-    pub fn build(&mut self, x: &[Vec3], radius: f64, periodic: Option<PeriodicY>) {
+    pub fn build(&mut self, x: &[Vec3], radius: f64, periodic: Periodic) {
         let n = x.len();
         self.radius = radius;
         self.x_build.clear();
@@ -100,10 +131,10 @@ impl NeighborList {
             self.shift.clear();
             return;
         }
-        // Bounds (ordered reduction over a fixed chunking: min/max are exact anyway).
         let mut lo = Vec3([f64::INFINITY; 3]);
         let mut hi = Vec3([f64::NEG_INFINITY; 3]);
         for p in x {
+            let p = periodic.wrap(*p);
             for k in 0..3 {
                 lo.0[k] = lo.0[k].min(p.0[k]);
                 hi.0[k] = hi.0[k].max(p.0[k]);
@@ -112,10 +143,10 @@ impl NeighborList {
         let mut dims = [1usize; 3];
         for k in 0..3 {
             dims[k] = (((hi.0[k] - lo.0[k]) / radius).floor() as usize + 1).max(1);
-        }
-        if let Some(p) = periodic {
-            lo.0[1] = p.y0;
-            dims[1] = ((p.length / radius).floor() as usize).max(1);
+            if let Some((l0, len)) = periodic.axes[k] {
+                lo.0[k] = l0;
+                dims[k] = ((len / radius).floor() as usize).max(1);
+            }
         }
         // Cap the number of cells for degenerate (very spread) clouds.
         while dims[0] * dims[1] * dims[2] > 8 * n + 64 {
@@ -125,22 +156,17 @@ impl NeighborList {
         }
         let mut inv = [0.0; 3];
         for k in 0..3 {
-            let size = ((hi.0[k] - lo.0[k]) / dims[k] as f64 * (1.0 + 1e-12)).max(radius);
-            inv[k] = 1.0 / size;
-        }
-        if let Some(p) = periodic {
-            // y cells tile the period exactly
-            inv[1] = dims[1] as f64 / p.length;
+            inv[k] = match periodic.axes[k] {
+                // cells tile the period exactly
+                Some((_, len)) => dims[k] as f64 / len,
+                None => 1.0 / ((hi.0[k] - lo.0[k]) / dims[k] as f64 * (1.0 + 1e-12)).max(radius),
+            };
         }
         let grid = Grid { lo, inv, dims };
         let ncell = dims[0] * dims[1] * dims[2];
         self.cell_of.resize(n, 0);
         self.cell_of.par_iter_mut().zip(x.par_iter()).for_each(|(c, p)| {
-            let mut q = *p;
-            if let Some(per) = periodic {
-                q.0[1] = per.wrap(q.0[1]);
-            }
-            *c = grid.id(grid.cell_coords(q)) as u32;
+            *c = grid.id(grid.cell_coords(periodic.wrap(*p))) as u32;
         });
         // Counting sort of particles into cells (stable: index order within a cell).
         self.counts.clear();
@@ -165,70 +191,69 @@ impl NeighborList {
         let cell_start = &self.cell_start;
         let sorted = &self.sorted;
         let cell_of = &self.cell_of;
-        // Visit the candidate (cell, shift) pairs of particle i in a fixed order.
-        let visit = |i: usize, f: &mut dyn FnMut(u32, i8)| {
-            let c = cell_of[i] as usize;
-            let cz = c % dims[2];
-            let cyy = (c / dims[2]) % dims[1];
-            let cx = c / (dims[1] * dims[2]);
-            let xi = x[i];
-            let mut ys: [(usize, i8); 9] = [(0, 0); 9];
-            let mut ny = 0;
-            match periodic {
-                Some(_) if dims[1] >= 3 => {
-                    for d in -1i64..=1 {
-                        let t = cyy as i64 + d;
-                        let (cell, s) = if t < 0 {
-                            ((t + dims[1] as i64) as usize, -1i8)
-                        } else if t >= dims[1] as i64 {
-                            ((t - dims[1] as i64) as usize, 1i8)
+        let lens = periodic.lengths();
+        // Candidate (cell, image shift) pairs along one axis, in a fixed order.
+        let axis_candidates = |k: usize, c: usize, out: &mut [(usize, i8); 9]| -> usize {
+            let d = dims[k];
+            let mut m = 0;
+            match periodic.axes[k] {
+                Some(_) if d >= 3 => {
+                    for o in -1i64..=1 {
+                        let t = c as i64 + o;
+                        out[m] = if t < 0 {
+                            ((t + d as i64) as usize, -1)
+                        } else if t >= d as i64 {
+                            ((t - d as i64) as usize, 1)
                         } else {
-                            (t as usize, 0i8)
+                            (t as usize, 0)
                         };
-                        ys[ny] = (cell, s);
-                        ny += 1;
+                        m += 1;
                     }
                 }
                 Some(_) => {
-                    for cell in 0..dims[1] {
+                    for cell in 0..d {
                         for s in [-1i8, 0, 1] {
-                            ys[ny] = (cell, s);
-                            ny += 1;
+                            out[m] = (cell, s);
+                            m += 1;
                         }
                     }
                 }
                 None => {
-                    for d in -1i64..=1 {
-                        let t = cyy as i64 + d;
-                        if t >= 0 && t < dims[1] as i64 {
-                            ys[ny] = (t as usize, 0);
-                            ny += 1;
+                    for o in -1i64..=1 {
+                        let t = c as i64 + o;
+                        if t >= 0 && t < d as i64 {
+                            out[m] = (t as usize, 0);
+                            m += 1;
                         }
                     }
                 }
             }
-            let plen = periodic.map(|p| p.length).unwrap_or(0.0);
-            for ddx in -1i64..=1 {
-                let tx = cx as i64 + ddx;
-                if tx < 0 || tx >= dims[0] as i64 {
-                    continue;
-                }
-                for &(ty, s) in &ys[..ny] {
-                    for ddz in -1i64..=1 {
-                        let tz = cz as i64 + ddz;
-                        if tz < 0 || tz >= dims[2] as i64 {
-                            continue;
-                        }
-                        let cell = grid.id([tx as usize, ty, tz as usize]);
+            m
+        };
+        // Visit the neighbours (index, shift code) of particle i in a fixed order.
+        let visit = |i: usize, f: &mut dyn FnMut(u32, i8)| {
+            let c = cell_of[i] as usize;
+            let cc = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
+            let mut cand = [[(0usize, 0i8); 9]; 3];
+            let mut nc = [0usize; 3];
+            for k in 0..3 {
+                nc[k] = axis_candidates(k, cc[k], &mut cand[k]);
+            }
+            let xi = x[i];
+            for &(tx, sx) in &cand[0][..nc[0]] {
+                for &(ty, sy) in &cand[1][..nc[1]] {
+                    for &(tz, _) in &cand[2][..nc[2]] {
+                        let cell = grid.id([tx, ty, tz]);
                         let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
                         for &j in &sorted[a..b] {
-                            if j as usize == i && s == 0 {
+                            if j as usize == i && sx == 0 && sy == 0 {
                                 continue;
                             }
                             let mut d = xi - x[j as usize];
-                            d.0[1] -= s as f64 * plen;
+                            d.0[0] -= sx as f64 * lens[0];
+                            d.0[1] -= sy as f64 * lens[1];
                             if d.norm2() < r2 {
-                                f(j, s);
+                                f(j, encode_shift(sx, sy));
                             }
                         }
                     }
@@ -283,12 +308,12 @@ impl NeighborList {
     }
 
     /// Mean number of neighbours within `r` (self included), for reporting.
-    pub fn mean_count_within(&self, x: &[Vec3], r: f64, periodic: Option<PeriodicY>) -> f64 {
+    pub fn mean_count_within(&self, x: &[Vec3], r: f64, periodic: Periodic) -> f64 {
         let n = x.len();
         if n == 0 {
             return 0.0;
         }
-        let plen = periodic.map(|p| p.length).unwrap_or(0.0);
+        let lens = periodic.lengths();
         let total: usize = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -296,8 +321,10 @@ impl NeighborList {
                 idx.iter()
                     .zip(sh)
                     .filter(|(j, s)| {
+                        let (sx, sy) = decode_shift(**s);
                         let mut d = x[i] - x[**j as usize];
-                        d.0[1] -= **s as f64 * plen;
+                        d.0[0] -= sx * lens[0];
+                        d.0[1] -= sy * lens[1];
                         d.norm() < r
                     })
                     .count()
@@ -334,7 +361,7 @@ mod tests {
         }
         let r = 0.024;
         let mut nl = NeighborList::default();
-        nl.build(&x, r, None);
+        nl.build(&x, r, Periodic::default());
         for i in 0..x.len() {
             let mut brute: Vec<u32> =
                 (0..x.len()).filter(|&j| j != i && (x[i] - x[j]).norm() < r).map(|j| j as u32).collect();
@@ -346,7 +373,7 @@ mod tests {
         // 56 neighbours within 2h = 2.4Δx on a simple cubic lattice (interior), sph-fem.md §0
         let centre = 4 * 81 + 4 * 9 + 4;
         let clean = lattice(9, 0.01);
-        nl.build(&clean, r, None);
+        nl.build(&clean, r, Periodic::default());
         assert_eq!(nl.row(centre).0.len(), 56);
     }
 
@@ -362,12 +389,18 @@ mod tests {
                 }
             }
         }
-        let per = PeriodicY { y0: 0.0, length: 4.0 * dx };
+        let per = Periodic { axes: [None, Some((0.0, 4.0 * dx)), None] };
         let mut nl = NeighborList::default();
-        nl.build(&x, 2.4 * dx, Some(per));
+        nl.build(&x, 2.4 * dx, per);
         let centre = 5 * 40 + 0 * 10 + 5; // y layer 0
         let centre2 = 5 * 40 + 3 * 10 + 5; // y layer 3
         assert_eq!(nl.row(centre).0.len(), 56);
         assert_eq!(nl.row(centre2).0.len(), 56);
+        // periodic in x and y: every particle is interior
+        let per = Periodic { axes: [Some((0.0, 10.0 * dx)), Some((0.0, 4.0 * dx)), None] };
+        nl.build(&x, 2.4 * dx, per);
+        assert_eq!(nl.row(5 * 40 + 5).0.len(), 56);
+        assert_eq!(nl.row(0 * 40 + 5).0.len(), 56);
+        assert_eq!(nl.row(9 * 40 + 3 * 10 + 5).0.len(), 56);
     }
 }

@@ -64,9 +64,7 @@ impl World {
             p.v.par_iter_mut().zip(p.x.par_iter_mut()).zip(p.a.par_iter()).for_each(|((v, x), a)| {
                 *v += *a * (0.5 * dt);
                 *x += *v * dt;
-                if let Some(per) = per {
-                    x.0[1] = per.wrap(x.0[1]);
-                }
+                *x = per.wrap(*x);
             });
         }
         t0 = self.timers.lap(0, t0);
@@ -74,7 +72,7 @@ impl World {
         self.steps += 1;
         // 2–4. neighbours, velocity gradient, constitutive update
         self.update_neighbours(&mut t0);
-        self.rates();
+        self.rates(0.5 * dt);
         t0 = self.timers.lap(2, t0);
         self.constitutive(dt)?;
         t0 = self.timers.lap(3, t0);
@@ -98,7 +96,7 @@ impl World {
         self.check_motion()
     }
 
-    fn update_neighbours(&mut self, t0: &mut Instant) {
+    pub fn update_neighbours(&mut self, t0: &mut Instant) {
         let skin = self.config.sph.neighbour_skin * self.h();
         let per = self.periodic();
         if self.scratch.nl.needs_rebuild(&self.particles.x, skin, per) {
@@ -112,13 +110,14 @@ impl World {
         PairGeometry {
             x: &self.particles.x,
             nl: &self.scratch.nl,
-            period_y: self.periodic().map(|p| p.length).unwrap_or(0.0),
+            lens: self.periodic().lengths(),
             h: self.h(),
         }
     }
 
-    /// Velocity gradient and density rate into the scratch buffers.
-    fn rates(&mut self) {
+    /// Velocity gradient and density rate into the scratch buffers, with the pair geometry
+    /// taken back by `half_dt` (½Δt in the KDK step, see `sph::gradient`).
+    pub fn rates(&mut self, half_dt: f64) {
         let n = self.particles.len();
         let mut grad = std::mem::take(&mut self.scratch.grad);
         let mut drho = std::mem::take(&mut self.scratch.drho);
@@ -128,15 +127,15 @@ impl World {
         let p = &self.particles;
         let corr = self.config.sph.gradient_correction;
         match self.config.sph.kernel {
-            KernelKind::CubicSpline => velocity_gradient(CubicSpline, g, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
-            KernelKind::WendlandC2 => velocity_gradient(WendlandC2, g, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
+            KernelKind::CubicSpline => velocity_gradient(CubicSpline, g, half_dt, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
+            KernelKind::WendlandC2 => velocity_gradient(WendlandC2, g, half_dt, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
         }
         self.scratch.grad = grad;
         self.scratch.drho = drho;
     }
 
     /// Density update and objective constitutive update of every particle.
-    fn constitutive(&mut self, dt: f64) -> Result<(), Instability> {
+    pub fn constitutive(&mut self, dt: f64) -> Result<(), Instability> {
         let density = self.config.sph.density;
         let grad = &self.scratch.grad;
         let drho = &self.scratch.drho;

@@ -7,7 +7,7 @@ use crate::contact::PenaltyLaw;
 use crate::diagnostics::StageTimers;
 use crate::material::{Constitutive, DruckerPragerBui2008, LinearElastic, MaterialError};
 use crate::math::{Mat3, Sym3, Vec3};
-use crate::neighbors::{NeighborList, PeriodicY};
+use crate::neighbors::{NeighborList, Periodic};
 use crate::particles::{stride, Particles};
 
 /// The closed set of soil models; matched once per particle batch (static dispatch inside).
@@ -116,9 +116,10 @@ impl World {
         if !init.velocity.is_empty() {
             p.v = init.velocity;
         }
-        if let Some(per) = config.sph.periodic_y.map(|a| PeriodicY { y0: a[0], length: a[1] - a[0] }) {
+        let per = config.sph.periodic();
+        if !per.is_none() {
             for x in &mut p.x {
-                x.0[1] = per.wrap(x.0[1]);
+                *x = per.wrap(*x);
             }
             p.x_ref.clone_from(&p.x);
         }
@@ -175,8 +176,8 @@ impl World {
         self.config.sph.h_over_dx * self.config.sph.dx
     }
 
-    pub fn periodic(&self) -> Option<PeriodicY> {
-        self.config.sph.periodic_y.map(|a| PeriodicY { y0: a[0], length: a[1] - a[0] })
+    pub fn periodic(&self) -> Periodic {
+        self.config.sph.periodic()
     }
 
     /// Kinetic and potential energy (J), ordered sums.

@@ -22,9 +22,12 @@ def check_case(case: Case) -> None:
     errs = []
     sc = case.scenario
     dx = case.sph.dx
+    radius = (2 + case.sph.neighbour_skin) * case.sph.h_over_dx * dx
     if sc.type == "column":
         if sc.width < dx:
             errs.append(f"scenario.width: {sc.width:g} m is smaller than sph.dx = {dx:g} m")
+        elif round(sc.width / dx) * dx < radius:
+            errs.append(f"scenario.width: {sc.width:g} m (periodic laterally) must be at least the search radius {radius:.4g} m")
         if sc.height < 4 * dx:
             errs.append(f"scenario.height: {sc.height:g} m holds fewer than 4 particles of sph.dx = {dx:g} m")
     if sc.type == "collapse" and sc.height < 4 * dx:

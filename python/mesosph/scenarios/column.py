@@ -1,6 +1,8 @@
 """T1/T1b — a laterally confined column under gravity (sph-fem.md §E3).
 
-Frictionless box walls on the four sides and the base; top free. Targets: σzz = −ρg(H − z)
+Lateral confinement by frictionless rigid walls is represented exactly by periodic lateral
+boundaries (a laterally infinite layer: no wall compliance, no kernel truncation at the
+sides); a frictionless rigid base; top free. Targets: σzz = −ρg(H − z)
 within 2 % of ρgH away from the top and bottom 2h; K0 = ν/(1 − ν) for an elastic column,
 K_y = (1 − √3α)/(1 + 2√3α) for the plane-strain Drucker–Prager cone.
 """
@@ -24,8 +26,9 @@ def build(case: Case) -> Built:
     rho = case.material.density
     g = abs(case.gravity[2])
     stress = geostatic_stress(x[:, 2], H, rho * g, sc.k0) if sc.initial_stress == "geostatic" else None
-    walls = [{"type": "box", "name": "box", "min": [0.0, 0.0, 0.0], "max": [w, w, 2 * H], "friction": 0.0}]
-    world = world_config(case, walls, domain=((0, 0, 0), (w, w, 2 * H)))
+    walls = [{"type": "plane", "name": "base", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0], "friction": 0.0}]
+    world = world_config(case, walls, domain=((0, 0, 0), (w, w, 2 * H)), periodic_y=(0.0, w))
+    world["sph"]["periodic_x"] = [0.0, w]
     period = 4 * H / _p_wave_speed(case)
     stages = stages_or_default(
         case,
@@ -34,8 +37,9 @@ def build(case: Case) -> Built:
     )
 
     def measure(sim) -> dict:
-        f = sim.wall_forces()["box_zmin"]
-        return {"base_force_z": f[2], "base_pressure_over_gammaH": f[2] / (w * w) / (rho * g * H)}
+        f = sim.wall_forces()["base"]
+        # the soil pushes the base down: load = −F_z
+        return {"base_load_N": -f[2], "base_pressure_over_gammaH": -f[2] / (w * w) / (rho * g * H)}
 
     def finalize(sim, run_dir) -> dict:
         return column_profile(sim.field("position"), sim.field("stress"), H, rho * g, 2 * case.sph.h_over_dx * dx)

@@ -86,9 +86,19 @@ pub struct SphConfig {
     pub density: DensityUpdate,
     /// Verlet skin of the neighbour list as a fraction of h.
     pub neighbour_skin: f64,
+    /// Periodic x direction [x0, x1]; None = not periodic.
+    pub periodic_x: Option<[f64; 2]>,
     /// Periodic y direction [y0, y1] (quasi-2D slab); None = not periodic.
     pub periodic_y: Option<[f64; 2]>,
 }
+impl SphConfig {
+    /// The periodic axes of the domain.
+    pub fn periodic(&self) -> crate::neighbors::Periodic {
+        let ax = |p: Option<[f64; 2]>| p.map(|a| (a[0], a[1] - a[0]));
+        crate::neighbors::Periodic { axes: [ax(self.periodic_x), ax(self.periodic_y), None] }
+    }
+}
+
 impl Default for SphConfig {
     fn default() -> Self {
         SphConfig {
@@ -102,6 +112,7 @@ impl Default for SphConfig {
             gradient_correction: true,
             density: DensityUpdate::Continuity,
             neighbour_skin: 0.2,
+            periodic_x: None,
             periodic_y: None,
         }
     }
@@ -261,12 +272,14 @@ impl WorldConfig {
         check((1.0..=2.0).contains(&s.h_over_dx), || format!("sph.h_over_dx: {} is outside 1–2", s.h_over_dx))?;
         check(s.cfl > 0.0 && s.cfl <= 1.0, || format!("sph.cfl: {} is outside (0, 1]", s.cfl))?;
         check(s.neighbour_skin >= 0.0, || format!("sph.neighbour_skin: {} must be ≥ 0", s.neighbour_skin))?;
-        if let Some(p) = s.periodic_y {
-            let len = p[1] - p[0];
-            let need = 2.0 * s.h_over_dx * s.dx * (1.0 + s.neighbour_skin / 2.0);
-            check(len >= need, || {
-                format!("sph.periodic_y: period {len} m is shorter than the search radius {need:.4} m")
-            })?;
+        for (key, per) in [("periodic_x", s.periodic_x), ("periodic_y", s.periodic_y)] {
+            if let Some(p) = per {
+                let len = p[1] - p[0];
+                let need = (2.0 * s.h_over_dx + s.neighbour_skin * s.h_over_dx) * s.dx;
+                check(len >= need, || {
+                    format!("sph.{key}: period {len} m is shorter than the search radius {need:.4} m")
+                })?;
+            }
         }
         match &self.material {
             MaterialConfig::Elastic { density, young, poisson } | MaterialConfig::DruckerPrager { density, young, poisson, .. } => {

@@ -25,7 +25,8 @@ struct Snapshot {
     walls: WallSet,
     time: f64,
     steps: u64,
-    damping: Damping,
+    /// JSON (the enum is internally tagged, which bincode cannot read back)
+    damping_json: String,
     dt: f64,
     ke_prev: f64,
     ke_resets: u64,
@@ -48,7 +49,7 @@ impl World {
             walls: self.walls.clone(),
             time: self.time,
             steps: self.steps,
-            damping: self.damping,
+            damping_json: serde_json::to_string(&self.damping).expect("damping serialises"),
             dt: self.dt,
             ke_prev: self.ke_prev,
             ke_resets: self.ke_resets,
@@ -79,7 +80,7 @@ impl World {
         let mut particles = s.particles;
         particles.state_new = particles.state.clone();
         let mut scratch = Scratch::default();
-        scratch.nl.build(&s.x_build, s.nl_radius, config.sph.periodic_y.map(|a| crate::neighbors::PeriodicY { y0: a[0], length: a[1] - a[0] }));
+        scratch.nl.build(&s.x_build, s.nl_radius, config.sph.periodic());
         let contact_law = crate::contact::PenaltyLaw {
             k_n: s.k_n,
             k_t: s.k_t,
@@ -93,7 +94,7 @@ impl World {
             material,
             time: s.time,
             steps: s.steps,
-            damping: s.damping,
+            damping: serde_json::from_str::<Damping>(&s.damping_json).map_err(|e| format!("corrupt checkpoint: {e}"))?,
             dt: s.dt,
             ke_prev: s.ke_prev,
             ke_resets: s.ke_resets,

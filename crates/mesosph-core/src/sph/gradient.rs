@@ -18,10 +18,15 @@ use rayon::prelude::*;
 pub const MIN_CORRECTION_DET: f64 = 1e-2;
 
 /// Pass 1: velocity gradient `grad[a]` (∂v^α/∂x^β in row α, column β) and density rate.
+///
+/// In the KDK step the positions are x^{n+1} and the velocities v^{n+1/2}; the pair geometry
+/// is taken back to mid-step, x_ab^{n+1/2} = x_ab − ½Δt v_ab (`half_dt` = ½Δt), so that a
+/// rigid rotation produces no spurious dilation (second-order consistent).
 #[allow(clippy::too_many_arguments)]
 pub fn velocity_gradient<K: Kernel>(
     kernel: K,
     g: PairGeometry<'_>,
+    half_dt: f64,
     v: &[Vec3],
     m: &[f64],
     rho: &[f64],
@@ -38,16 +43,16 @@ pub fn velocity_gradient<K: Kernel>(
         let mut dr = 0.0;
         let va = v[a];
         for (&b, &s) in idx.iter().zip(sh) {
-            let xab = g.x_ab(a, b, s);
+            let bi = b as usize;
+            let dv = v[bi] - va;
+            let xab = g.x_ab(a, b, s) + dv * half_dt;
             let r = xab.norm();
             if r >= r_sup || r == 0.0 {
                 continue;
             }
-            let bi = b as usize;
             let dw = kernel.dw(r, h) / r;
             let gw = xab * dw; // ∇_a W_ab
             let vb = m[bi] / rho[bi];
-            let dv = v[bi] - va;
             for al in 0..3 {
                 for be in 0..3 {
                     gv[al][be] += vb * dv.0[al] * gw.0[be];

@@ -16,8 +16,8 @@ use crate::neighbors::NeighborList;
 pub struct PairGeometry<'a> {
     pub x: &'a [Vec3],
     pub nl: &'a NeighborList,
-    /// Period along y (0 when not periodic).
-    pub period_y: f64,
+    /// Period lengths along x, y (0 when not periodic).
+    pub lens: [f64; 3],
     pub h: f64,
 }
 
@@ -26,7 +26,11 @@ impl PairGeometry<'_> {
     #[inline]
     pub fn x_ab(&self, a: usize, b: u32, shift: i8) -> Vec3 {
         let mut d = self.x[a] - self.x[b as usize];
-        d.0[1] -= shift as f64 * self.period_y;
+        if shift != 0 {
+            let (sx, sy) = crate::neighbors::decode_shift(shift);
+            d.0[0] -= sx * self.lens[0];
+            d.0[1] -= sy * self.lens[1];
+        }
         d
     }
 }

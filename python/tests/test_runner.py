@@ -1,0 +1,101 @@
+"""Run folders: files, physics of the example cases, resume bit for bit, failure reports."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mesosph import RunFailed, Simulation, parse_case, preset, resume
+from mesosph.outputs import read_series
+from mesosph.runner import Runner
+from mesosph.scenarios import build
+
+COLUMN = {
+    "run": {"name": "t", "chunk_steps": 50, "progress": False},
+    "output": {"snapshot_every": 0.05, "checkpoint_every_chunks": 4},
+    "sph": {"dx": 0.05},
+    "material": {"type": "elastic", "density": 1600.0, "young": 20e6, "poisson": 0.3},
+    "scenario": {"type": "column", "width": 0.15, "height": 1.0},
+}
+
+
+def test_column_run_folder_and_geostatic_result(tmp_path):
+    # T1 through the whole front end: the base carries the weight (ρgH per area) within 1 %
+    # and σzz follows −ρg(H − z) within 3 % away from the ends at this coarse Δx = 5 cm.
+    s = Runner(parse_case(COLUMN), tmp_path / "col").run()
+    out = tmp_path / "col"
+    for f in ("case.resolved.toml", "meta.json", "series/main.csv", "run.pvd", "summary.json"):
+        assert (out / f).exists(), f
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["git_hash"] and meta["n_particles"] == 3 * 3 * 20
+    ser = read_series(out / "series" / "main.csv")
+    assert abs(ser["base_pressure_over_gammaH"][-1] - 1.0) < 0.01
+    assert s["sigma_zz_max_error_over_gammaH"] < 0.03
+    assert abs(s["k0_mean"] / (0.3 / 0.7) - 1) < 0.05
+    assert len(list((out / "vtu").glob("*.vtu"))) == len(list((out / "snapshots").glob("*.npz"))) >= 2
+    import meshio
+
+    m = meshio.read(sorted((out / "vtu").glob("*.vtu"))[-1])
+    assert m.point_data["stress"].shape == (180, 6)
+
+
+def test_resume_reproduces_uninterrupted_series(tmp_path):
+    case = parse_case(COLUMN)
+    Runner(case, tmp_path / "a").run()
+    r = Runner(case, tmp_path / "b")
+    assert r.run(max_chunks=7) is None  # "killed" between checkpoints (every 4 chunks)
+    resume(tmp_path / "b", progress=False)
+    a = (tmp_path / "a" / "series" / "main.csv").read_text()
+    b = (tmp_path / "b" / "series" / "main.csv").read_text()
+    assert a == b
+
+
+def test_existing_folder_is_not_overwritten(tmp_path):
+    case = parse_case(COLUMN)
+    r = Runner(case, tmp_path / "a")
+    r.run(max_chunks=1)
+    from mesosph import CaseError
+
+    with pytest.raises(CaseError, match="already exists"):
+        Runner(case, tmp_path / "a")
+
+
+def test_instability_stops_with_report_and_keeps_checkpoint(tmp_path):
+    bad = {**COLUMN, "limits": {"max_speed": 1e-4}}  # the settling column exceeds it at once
+    with pytest.raises(RunFailed, match="speed"):
+        Runner(parse_case(bad), tmp_path / "f").run()
+    rep = json.loads((tmp_path / "f" / "failure.json").read_text())
+    assert rep["step"] >= 1 and rep["count"] >= 1 and rep["particles"][0]["id"] >= 0
+    assert rep["last_checkpoint"] and (tmp_path / "f" / "checkpoint" / "latest.json").exists()
+    assert (tmp_path / "f" / "series" / "main.csv").exists()
+
+
+def test_cli_run_failure_exit_code(tmp_path, root):
+    f = tmp_path / "bad.toml"
+    f.write_text((root / "examples" / "column.toml").read_text() + "\n[limits]\nmax_speed = 1e-4\n")
+    r = subprocess.run([sys.executable, "-m", "mesosph.cli", "run", str(f), "--out", str(tmp_path / "o"), "--no-progress"],
+                       capture_output=True, text=True)
+    assert r.returncode == 3 and "failure.json" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_same_result_with_one_and_two_threads():
+    case = preset("quick", {"sph": {"dx": 0.01}})
+    b = build(case)
+    out = []
+    for t in (1, 2):
+        s = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=t)
+        s.advance(60)
+        out.append((s.field("position"), s.field("stress"), s.wall_forces()))
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+    assert out[0][2] == out[1][2]
+
+
+def test_collapse_coarse_runout(tmp_path):
+    # T3 coarse (Δx = 1 cm, 800 particles): the toe lands within ±15 % of the measured 0.44 m
+    # (the validation command checks ±5 % and RMS < 5 mm at Δx = 2.5 mm).
+    case = preset("quick", {"sph": {"dx": 0.01}, "run": {"progress": False}, "output": {"vtu": False, "snapshot_every": 0.5}})
+    s = Runner(case, tmp_path / "c").run()
+    assert abs(s["toe_error"]) < 0.15, s["toe_m"]
+    assert s["surface_rms_m"] < 0.01
