@@ -8,14 +8,55 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// A radial kernel W(r, h) with compact support 2h.
+/// A radial kernel W(r, h) = (α/h³) f(q), q = r/h, with compact support 2h.
 pub trait Kernel: Copy + Send + Sync {
-    /// W(r, h).
-    fn w(&self, r: f64, h: f64) -> f64;
-    /// dW/dr (r, h), ≤ 0.
-    fn dw(&self, r: f64, h: f64) -> f64;
+    /// 3D normalisation α = α_d h³.
+    const ALPHA: f64;
     /// Support radius over h.
     const SUPPORT: f64 = 2.0;
+    /// Shape f(q).
+    fn f(&self, q: f64) -> f64;
+    /// Shape derivative f'(q) (≤ 0).
+    fn df(&self, q: f64) -> f64;
+    /// W(r, h).
+    #[inline]
+    fn w(&self, r: f64, h: f64) -> f64 {
+        Self::ALPHA / (h * h * h) * self.f(r / h)
+    }
+    /// dW/dr (r, h), ≤ 0.
+    #[inline]
+    fn dw(&self, r: f64, h: f64) -> f64 {
+        Self::ALPHA / (h * h * h * h) * self.df(r / h)
+    }
+}
+
+/// Precomputed constants of a kernel at a fixed h for the pair loops.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelAt<K: Kernel> {
+    pub kernel: K,
+    pub inv_h: f64,
+    /// (2h)²: pairs at or beyond are skipped before any square root.
+    pub support2: f64,
+    /// α/h⁴ of dW/dr.
+    pub c_dw: f64,
+    /// α/h³ of W.
+    pub c_w: f64,
+}
+
+impl<K: Kernel> KernelAt<K> {
+    pub fn new(kernel: K, h: f64) -> Self {
+        let s = K::SUPPORT * h;
+        KernelAt { kernel, inv_h: 1.0 / h, support2: s * s, c_dw: K::ALPHA / h.powi(4), c_w: K::ALPHA / h.powi(3) }
+    }
+    /// (1/r) dW/dr at distance r.
+    #[inline(always)]
+    pub fn dw_over_r(&self, r: f64) -> f64 {
+        self.c_dw * self.kernel.df(r * self.inv_h) / r
+    }
+    #[inline(always)]
+    pub fn w(&self, r: f64) -> f64 {
+        self.c_w * self.kernel.f(r * self.inv_h)
+    }
 }
 
 /// Cubic B-spline, α_d = 3/(2πh³) in 3D (the seed's "3/2πh²" is a typo, `sph-fem.md` §0).
@@ -27,28 +68,25 @@ pub struct CubicSpline;
 pub struct WendlandC2;
 
 impl Kernel for CubicSpline {
-    #[inline]
-    fn w(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
-        let a = 3.0 / (2.0 * PI * h * h * h);
+    const ALPHA: f64 = 3.0 / (2.0 * PI);
+    #[inline(always)]
+    fn f(&self, q: f64) -> f64 {
         if q < 1.0 {
-            a * (2.0 / 3.0 - q * q + 0.5 * q * q * q)
+            2.0 / 3.0 - q * q + 0.5 * q * q * q
         } else if q < 2.0 {
             let t = 2.0 - q;
-            a * t * t * t / 6.0
+            t * t * t / 6.0
         } else {
             0.0
         }
     }
-    #[inline]
-    fn dw(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
-        let a = 3.0 / (2.0 * PI * h * h * h * h);
+    #[inline(always)]
+    fn df(&self, q: f64) -> f64 {
         if q < 1.0 {
-            a * (-2.0 * q + 1.5 * q * q)
+            -2.0 * q + 1.5 * q * q
         } else if q < 2.0 {
             let t = 2.0 - q;
-            -0.5 * a * t * t
+            -0.5 * t * t
         } else {
             0.0
         }
@@ -56,26 +94,23 @@ impl Kernel for CubicSpline {
 }
 
 impl Kernel for WendlandC2 {
-    #[inline]
-    fn w(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
+    const ALPHA: f64 = 21.0 / (16.0 * PI);
+    #[inline(always)]
+    fn f(&self, q: f64) -> f64 {
         if q >= 2.0 {
             return 0.0;
         }
-        let a = 21.0 / (16.0 * PI * h * h * h);
         let t = 1.0 - 0.5 * q;
         let t2 = t * t;
-        a * t2 * t2 * (2.0 * q + 1.0)
+        t2 * t2 * (2.0 * q + 1.0)
     }
-    #[inline]
-    fn dw(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
+    #[inline(always)]
+    fn df(&self, q: f64) -> f64 {
         if q >= 2.0 {
             return 0.0;
         }
-        let a = 21.0 / (16.0 * PI * h * h * h * h);
         let t = 1.0 - 0.5 * q;
-        a * (-5.0 * q) * t * t * t
+        -5.0 * q * t * t * t
     }
 }
 

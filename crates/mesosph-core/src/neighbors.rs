@@ -106,6 +106,97 @@ impl Grid {
     }
 }
 
+/// Read-only context of one build: the cell sort and the periodic set-up.
+struct Ctx<'a> {
+    x: &'a [Vec3],
+    grid: &'a Grid,
+    periodic: Periodic,
+    lens: [f64; 3],
+    r2: f64,
+    cell_start: &'a [u32],
+    sorted: &'a [u32],
+    cell_of: &'a [u32],
+}
+
+impl Ctx<'_> {
+    /// Candidate (cell, image shift) pairs along axis k around cell c, in a fixed order.
+    #[inline]
+    fn axis_candidates(&self, k: usize, c: usize, out: &mut [(usize, i8); 9]) -> usize {
+        let d = self.grid.dims[k];
+        let mut m = 0;
+        match self.periodic.axes[k] {
+            Some(_) if d >= 3 => {
+                for o in -1i64..=1 {
+                    let t = c as i64 + o;
+                    out[m] = if t < 0 {
+                        ((t + d as i64) as usize, -1)
+                    } else if t >= d as i64 {
+                        ((t - d as i64) as usize, 1)
+                    } else {
+                        (t as usize, 0)
+                    };
+                    m += 1;
+                }
+            }
+            Some(_) => {
+                for cell in 0..d {
+                    for s in [-1i8, 0, 1] {
+                        out[m] = (cell, s);
+                        m += 1;
+                    }
+                }
+            }
+            None => {
+                for o in -1i64..=1 {
+                    let t = c as i64 + o;
+                    if t >= 0 && t < d as i64 {
+                        out[m] = (t as usize, 0);
+                        m += 1;
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// Call `f(j, shift)` for every neighbour of particle i within the radius, in a fixed order.
+    #[inline]
+    fn visit<F: FnMut(u32, i8)>(&self, i: usize, mut f: F) {
+        let dims = self.grid.dims;
+        let c = self.cell_of[i] as usize;
+        let cc = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
+        let mut cand = [[(0usize, 0i8); 9]; 3];
+        let mut nc = [0usize; 3];
+        for k in 0..3 {
+            nc[k] = self.axis_candidates(k, cc[k], &mut cand[k]);
+        }
+        let xi = self.x[i];
+        for &(tx, sx) in &cand[0][..nc[0]] {
+            let ox = xi.0[0] - sx as f64 * self.lens[0];
+            for &(ty, sy) in &cand[1][..nc[1]] {
+                let oy = xi.0[1] - sy as f64 * self.lens[1];
+                let code = encode_shift(sx, sy);
+                let self_image = sx == 0 && sy == 0;
+                // the z cells of one (x, y) column are contiguous in the sorted order
+                let (z0, z1) = (cand[2][0].0, cand[2][nc[2] - 1].0);
+                let c0 = self.grid.id([tx, ty, z0]);
+                let c1 = self.grid.id([tx, ty, z1]);
+                let (a, b) = (self.cell_start[c0] as usize, self.cell_start[c1 + 1] as usize);
+                for &j in &self.sorted[a..b] {
+                    if self_image && j as usize == i {
+                        continue;
+                    }
+                    let p = self.x[j as usize];
+                    let d = [ox - p.0[0], oy - p.0[1], xi.0[2] - p.0[2]];
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < self.r2 {
+                        f(j, code);
+                    }
+                }
+            }
+        }
+    }
+}
+
 impl NeighborList {
     /// True when some particle moved more than skin/2 since the last build.
     pub fn needs_rebuild(&self, x: &[Vec3], skin: f64, periodic: Periodic) -> bool {
@@ -187,84 +278,21 @@ impl NeighborList {
                 fill[c as usize] += 1;
             }
         }
-        let r2 = radius * radius;
-        let cell_start = &self.cell_start;
-        let sorted = &self.sorted;
-        let cell_of = &self.cell_of;
-        let lens = periodic.lengths();
-        // Candidate (cell, image shift) pairs along one axis, in a fixed order.
-        let axis_candidates = |k: usize, c: usize, out: &mut [(usize, i8); 9]| -> usize {
-            let d = dims[k];
-            let mut m = 0;
-            match periodic.axes[k] {
-                Some(_) if d >= 3 => {
-                    for o in -1i64..=1 {
-                        let t = c as i64 + o;
-                        out[m] = if t < 0 {
-                            ((t + d as i64) as usize, -1)
-                        } else if t >= d as i64 {
-                            ((t - d as i64) as usize, 1)
-                        } else {
-                            (t as usize, 0)
-                        };
-                        m += 1;
-                    }
-                }
-                Some(_) => {
-                    for cell in 0..d {
-                        for s in [-1i8, 0, 1] {
-                            out[m] = (cell, s);
-                            m += 1;
-                        }
-                    }
-                }
-                None => {
-                    for o in -1i64..=1 {
-                        let t = c as i64 + o;
-                        if t >= 0 && t < d as i64 {
-                            out[m] = (t as usize, 0);
-                            m += 1;
-                        }
-                    }
-                }
-            }
-            m
-        };
-        // Visit the neighbours (index, shift code) of particle i in a fixed order.
-        let visit = |i: usize, f: &mut dyn FnMut(u32, i8)| {
-            let c = cell_of[i] as usize;
-            let cc = [c / (dims[1] * dims[2]), (c / dims[2]) % dims[1], c % dims[2]];
-            let mut cand = [[(0usize, 0i8); 9]; 3];
-            let mut nc = [0usize; 3];
-            for k in 0..3 {
-                nc[k] = axis_candidates(k, cc[k], &mut cand[k]);
-            }
-            let xi = x[i];
-            for &(tx, sx) in &cand[0][..nc[0]] {
-                for &(ty, sy) in &cand[1][..nc[1]] {
-                    for &(tz, _) in &cand[2][..nc[2]] {
-                        let cell = grid.id([tx, ty, tz]);
-                        let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
-                        for &j in &sorted[a..b] {
-                            if j as usize == i && sx == 0 && sy == 0 {
-                                continue;
-                            }
-                            let mut d = xi - x[j as usize];
-                            d.0[0] -= sx as f64 * lens[0];
-                            d.0[1] -= sy as f64 * lens[1];
-                            if d.norm2() < r2 {
-                                f(j, encode_shift(sx, sy));
-                            }
-                        }
-                    }
-                }
-            }
+        let ctx = Ctx {
+            x,
+            grid: &grid,
+            periodic,
+            lens: periodic.lengths(),
+            r2: radius * radius,
+            cell_start: &self.cell_start,
+            sorted: &self.sorted,
+            cell_of: &self.cell_of,
         };
         // Pass 1: counts; pass 2: fill disjoint rows.
         let mut counts = vec![0usize; n];
         counts.par_iter_mut().enumerate().for_each(|(i, c)| {
             let mut k = 0usize;
-            visit(i, &mut |_, _| k += 1);
+            ctx.visit(i, |_, _| k += 1);
             *c = k;
         });
         self.start.clear();
@@ -292,7 +320,7 @@ impl NeighborList {
         }
         rows_i.into_par_iter().zip(rows_s.into_par_iter()).enumerate().for_each(|(i, (ri, rs))| {
             let mut k = 0usize;
-            visit(i, &mut |j, s| {
+            ctx.visit(i, |j, s| {
                 ri[k] = j;
                 rs[k] = s;
                 k += 1;

@@ -123,13 +123,16 @@ impl World {
         let mut drho = std::mem::take(&mut self.scratch.drho);
         grad.resize(n, Mat3::ZERO);
         drho.resize(n, 0.0);
-        let g = self.geometry();
+        let mut packed = std::mem::take(&mut self.scratch.packed1);
         let p = &self.particles;
+        crate::sph::gradient::pack(&p.x, &p.v, &p.m, &p.rho, &mut packed);
+        let g = self.geometry();
         let corr = self.config.sph.gradient_correction;
         match self.config.sph.kernel {
-            KernelKind::CubicSpline => velocity_gradient(CubicSpline, g, half_dt, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
-            KernelKind::WendlandC2 => velocity_gradient(WendlandC2, g, half_dt, &p.v, &p.m, &p.rho, corr, &mut grad, &mut drho),
+            KernelKind::CubicSpline => velocity_gradient(CubicSpline, g, half_dt, &packed, corr, &mut grad, &mut drho),
+            KernelKind::WendlandC2 => velocity_gradient(WendlandC2, g, half_dt, &packed, corr, &mut grad, &mut drho),
         }
+        self.scratch.packed1 = packed;
         self.scratch.grad = grad;
         self.scratch.drho = drho;
     }
@@ -175,12 +178,11 @@ impl World {
     fn evaluate_forces_timed(&mut self, dt: f64, t0: &mut Instant) {
         let n = self.particles.len();
         let art = self.config.sph.artificial_stress;
-        let mut s_rho2 = std::mem::take(&mut self.scratch.s_rho2);
+        let mut packed = std::mem::take(&mut self.scratch.packed2);
         let mut r_art = std::mem::take(&mut self.scratch.r_art);
-        s_rho2.resize(n, Sym3::ZERO);
         {
             let p = &self.particles;
-            s_rho2.par_iter_mut().enumerate().for_each(|(i, s)| *s = p.sigma[i] * (1.0 / (p.rho[i] * p.rho[i])));
+            crate::sph::momentum::pack(&p.x, &p.v, &p.m, &p.rho, &p.sigma, &mut packed);
             if art.enabled {
                 r_art.resize(n, Sym3::ZERO);
                 r_art
@@ -196,7 +198,6 @@ impl World {
         acc.resize(n, Vec3::ZERO);
         {
             let g = self.geometry();
-            let p = &self.particles;
             macro_rules! run {
                 ($k:expr) => {{
                     let k = $k;
@@ -213,7 +214,7 @@ impl World {
                         gravity: Vec3(self.config.gravity),
                         art_stress,
                     };
-                    accelerations(k, g, &p.v, &p.m, &p.rho, &s_rho2, &r_art, mp, &mut acc);
+                    accelerations(k, g, &packed, &r_art, mp, &mut acc);
                 }};
             }
             match self.config.sph.kernel {
@@ -221,7 +222,7 @@ impl World {
                 KernelKind::WendlandC2 => run!(WendlandC2),
             }
         }
-        self.scratch.s_rho2 = s_rho2;
+        self.scratch.packed2 = packed;
         self.scratch.r_art = r_art;
         *t0 = self.timers.lap(4, *t0);
         // contact with rigid walls
@@ -259,29 +260,26 @@ impl World {
         *t0 = self.timers.lap(5, *t0);
     }
 
-    /// Quarantine after integration: non-finite motion, escapes, runaway speed.
+    /// Quarantine after integration: non-finite motion, escapes, runaway speed. The checks
+    /// are a parallel `any` (no allocation); offenders are listed only when one fails.
     fn check_motion(&self) -> Result<(), Instability> {
         let p = &self.particles;
         let lim = &self.config.limits;
-        let fail = |reason: &str, flags: Vec<bool>| {
-            let (list, count) = offenders(flags.into_iter());
-            if count > 0 {
-                Err(Instability { step: self.steps, time: self.time, reason: reason.into(), particles: list, count })
-            } else {
-                Ok(())
-            }
-        };
-        fail("non-finite position or velocity", p.x.par_iter().zip(p.v.par_iter()).map(|(x, v)| !(x.is_finite() && v.is_finite())).collect())?;
-        if lim.domain_min.is_some() || lim.domain_max.is_some() {
-            let lo = lim.domain_min.unwrap_or([f64::NEG_INFINITY; 3]);
-            let hi = lim.domain_max.unwrap_or([f64::INFINITY; 3]);
-            fail(
-                "particle left the domain",
-                p.x.par_iter().map(|x| (0..3).any(|k| x.0[k] < lo[k] || x.0[k] > hi[k])).collect(),
-            )?;
-        }
+        let lo = lim.domain_min.unwrap_or([f64::NEG_INFINITY; 3]);
+        let hi = lim.domain_max.unwrap_or([f64::INFINITY; 3]);
         let vmax2 = lim.max_speed * lim.max_speed;
-        fail("particle speed above limits.max_speed (exploding kinetic energy)", p.v.par_iter().map(|v| v.norm2() > vmax2).collect())
+        let checks: [(&str, &(dyn Fn(usize) -> bool + Sync)); 3] = [
+            ("non-finite position or velocity", &|i: usize| !(p.x[i].is_finite() && p.v[i].is_finite())),
+            ("particle left the domain", &|i: usize| (0..3).any(|k| p.x[i].0[k] < lo[k] || p.x[i].0[k] > hi[k])),
+            ("particle speed above limits.max_speed (exploding kinetic energy)", &|i: usize| p.v[i].norm2() > vmax2),
+        ];
+        for (reason, bad) in checks {
+            if (0..p.len()).into_par_iter().any(|i| bad(i)) {
+                let (list, count) = offenders((0..p.len()).map(bad));
+                return Err(Instability { step: self.steps, time: self.time, reason: reason.into(), particles: list, count });
+            }
+        }
+        Ok(())
     }
 }
 

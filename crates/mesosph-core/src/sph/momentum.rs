@@ -8,7 +8,7 @@
 
 use super::artificial::viscosity;
 use super::PairGeometry;
-use crate::kernels::Kernel;
+use crate::kernels::{Kernel, KernelAt};
 use crate::math::{Sym3, Vec3};
 use rayon::prelude::*;
 
@@ -24,48 +24,65 @@ pub struct MomentumParams {
     pub art_stress: Option<(f64, f64)>,
 }
 
-/// Pass 2: accelerations from the stress field. `s_rho2[a]` = σ_a/ρ_a², `r_art[a]` = R_a.
-#[allow(clippy::too_many_arguments)]
-pub fn accelerations<K: Kernel>(
-    kernel: K,
-    g: PairGeometry<'_>,
-    v: &[Vec3],
-    m: &[f64],
-    rho: &[f64],
-    s_rho2: &[Sym3],
-    r_art: &[Sym3],
-    p: MomentumParams,
-    acc: &mut [Vec3],
-) {
+/// What pass 2 reads of a neighbour: x, v, m, ρ, σ/ρ² (Voigt), padded to 16.
+pub type Packed2 = [f64; 16];
+
+/// Pack x, v, m, ρ and σ/ρ² per particle (done once per step, O(N)).
+pub fn pack(x: &[Vec3], v: &[Vec3], m: &[f64], rho: &[f64], sigma: &[Sym3], out: &mut Vec<Packed2>) {
+    out.resize(x.len(), [0.0; 16]);
+    out.par_iter_mut().enumerate().for_each(|(i, p)| {
+        let r2 = 1.0 / (rho[i] * rho[i]);
+        let s = &sigma[i].0;
+        *p = [
+            x[i].0[0], x[i].0[1], x[i].0[2], v[i].0[0], v[i].0[1], v[i].0[2], m[i], rho[i],
+            s[0] * r2, s[1] * r2, s[2] * r2, s[3] * r2, s[4] * r2, s[5] * r2, 0.0, 0.0,
+        ];
+    });
+}
+
+/// Pass 2: accelerations from the stress field. `r_art[a]` = R_a (used only when on).
+pub fn accelerations<K: Kernel>(kernel: K, g: PairGeometry<'_>, packed: &[Packed2], r_art: &[Sym3], p: MomentumParams, acc: &mut [Vec3]) {
+    let k = KernelAt::new(kernel, g.h);
     let h = g.h;
-    let r_sup = K::SUPPORT * h;
     acc.par_iter_mut().enumerate().for_each(|(a, out)| {
         let (idx, sh) = g.nl.row(a);
-        let sa = s_rho2[a];
+        let pa = &packed[a];
         let ra = if p.art_stress.is_some() { r_art[a] } else { Sym3::ZERO };
-        let mut f = Vec3::ZERO;
+        let mut f = [0.0; 3];
         for (&b, &s) in idx.iter().zip(sh) {
-            let xab = g.x_ab(a, b, s);
-            let r2 = xab.norm2();
-            let r = r2.sqrt();
-            if r >= r_sup || r == 0.0 {
+            let bi = b as usize;
+            let pb = &packed[bi];
+            let mut xab = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
+            if s != 0 {
+                let (sx, sy) = crate::neighbors::decode_shift(s);
+                xab[0] -= sx * g.lens[0];
+                xab[1] -= sy * g.lens[1];
+            }
+            let r2 = xab[0] * xab[0] + xab[1] * xab[1] + xab[2] * xab[2];
+            if r2 >= k.support2 || r2 == 0.0 {
                 continue;
             }
-            let bi = b as usize;
-            let gw = xab * (kernel.dw(r, h) / r);
-            let mut t = sa + s_rho2[bi];
-            let pi = viscosity(p.alpha, p.beta, p.c, h, 0.5 * (rho[a] + rho[bi]), v[a] - v[bi], xab, r2);
-            if pi != 0.0 {
-                t.0[0] -= pi;
-                t.0[1] -= pi;
-                t.0[2] -= pi;
-            }
+            let r = r2.sqrt();
+            let fw = k.dw_over_r(r) * pb[6];
+            let gw = [xab[0] * fw, xab[1] * fw, xab[2] * fw]; // m_b ∇_a W_ab
+            // T = σ_a/ρ_a² + σ_b/ρ_b² (Voigt 11 22 33 23 13 12)
+            let mut t = [pa[8] + pb[8], pa[9] + pb[9], pa[10] + pb[10], pa[11] + pb[11], pa[12] + pb[12], pa[13] + pb[13]];
+            let vab = Vec3([pa[3] - pb[3], pa[4] - pb[4], pa[5] - pb[5]]);
+            let pi = viscosity(p.alpha, p.beta, p.c, h, 0.5 * (pa[7] + pb[7]), vab, Vec3(xab), r2);
+            t[0] -= pi;
+            t[1] -= pi;
+            t[2] -= pi;
             if let Some((n, w_dx)) = p.art_stress {
-                let fab = (kernel.w(r, h) / w_dx).powf(n);
-                t += (ra + r_art[bi]) * fab;
+                let fab = (k.w(r) / w_dx).powf(n);
+                let rb = &r_art[bi].0;
+                for c in 0..6 {
+                    t[c] += (ra.0[c] + rb[c]) * fab;
+                }
             }
-            f += t.mul_vec(gw) * m[bi];
+            f[0] += t[0] * gw[0] + t[5] * gw[1] + t[4] * gw[2];
+            f[1] += t[5] * gw[0] + t[1] * gw[1] + t[3] * gw[2];
+            f[2] += t[4] * gw[0] + t[3] * gw[1] + t[2] * gw[2];
         }
-        *out = f + p.gravity;
+        *out = Vec3(f) + p.gravity;
     });
 }
