@@ -1,0 +1,40 @@
+"""Settings of the analyses, one home for their defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class PostOptions:
+    """Thresholds and choices used by the analyses and the report.
+
+    Lengths are given in units of the door width B unless the name says otherwise.
+    """
+
+    active_threshold: float = 0.9
+    """Uz/δz at or above which a particle belongs to the active zone."""
+    undisturbed_threshold: float = 0.1
+    """Uz/δz at or below which a particle belongs to the undisturbed zone."""
+    profile_offset_B: float = 1.5
+    """Distance of profile II–II from the door centre (profile I–I), in B."""
+    profile_half_width_B: float | None = None
+    """Half width of the particle column sampled for a profile, in B (None: 0.75 spacing)."""
+    midplane_half_thickness_B: float | None = None
+    """Half thickness of the mid-plane slab (|y − W/2|), in B (None: 0.75 spacing)."""
+    distortion_limit: float = 1.0e-3
+    """Angular distortion ΔU/S below which settlement counts as equal (seed Eq. 18)."""
+    phi_deg: float = 30.0
+    """Macroscopic friction angle for the Terzaghi reference curves."""
+    K0: float | None = None
+    """Lateral earth pressure coefficient for the second Terzaghi curve (None: Jaky 1 − sin φ)."""
+    recovery_Delta: float | None = None
+    """Δ of the load-recovery state (None: midway between maximum arching and final)."""
+    meso_Delta: float = 0.10
+    """Δ of the third meso-scale state (seed: Δ = 10 %)."""
+    map_Deltas: tuple[float, ...] | None = None
+    """Δ values of the field maps (None: maximum arching, Δ = 10 %, final)."""
+    esp_band_terzaghi: tuple[float, float] = (2.0, 2.5)
+    esp_band_horgan_sarsby: tuple[float, float] = (1.545, 1.92)
+    figure_dpi: int = 150
+    formats: tuple[str, ...] = field(default=("png", "pdf"))

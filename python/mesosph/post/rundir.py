@@ -1,0 +1,282 @@
+"""Reading a trapdoor run folder (the solver's output contract).
+
+A run folder holds ``summary.json`` (numbers and geometry), ``grc.csv`` (the ground reaction
+curve), ``snapshots/snap_*.npz`` (particle states) and optionally ``case.resolved.toml`` /
+``case.json``, ``meta.json`` and ``series/*.csv``. Every missing piece raises
+:class:`RunFolderError` naming the file and what was expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+GEOMETRY_KEYS = ("B", "H", "gamma", "box_length", "box_width")
+SNAPSHOT_KEYS = ("x", "x0", "u", "sigma", "eps_pl", "time", "delta_mm", "Delta")
+FACE_KEYS = ("face_centers", "face_area", "face_force_n", "face_group")
+MESO_KEYS = ("meso_particles", "meso_phi", "meso_sn", "meso_st")
+
+FACE_DOOR, FACE_LEFT_BASE, FACE_RIGHT_BASE, FACE_WALL = 0, 1, 2, 3
+
+
+class RunFolderError(ValueError):
+    """A run folder lacks a file or an array the analysis needs."""
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Trapdoor geometry in SI units (m, N/m³); z up, base top at ``z_base``."""
+
+    B: float
+    H: float
+    gamma: float
+    box_length: float
+    box_width: float
+    z_base: float = 0.0
+
+    @property
+    def x_door(self) -> float:
+        """x of the door centre (profile I–I)."""
+        return 0.5 * self.box_length
+
+    @property
+    def y_mid(self) -> float:
+        """y of the mid-plane."""
+        return 0.5 * self.box_width
+
+    @property
+    def door_area(self) -> float:
+        return self.B * self.box_width
+
+    @property
+    def overburden(self) -> float:
+        """γH, the theoretical pressure on the door without arching (Pa)."""
+        return self.gamma * self.H
+
+
+@dataclass(frozen=True)
+class Faces:
+    """Contact faces of the bottom (door and bases) and walls."""
+
+    centers: np.ndarray
+    area: np.ndarray
+    force_n: np.ndarray
+    group: np.ndarray
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Normal contact pressure of every face (Pa, compression positive)."""
+        return self.force_n / self.area
+
+
+@dataclass(frozen=True)
+class Meso:
+    """θ–ψ averaged meso-stresses σ̃n^I(φ), σ̃t^I(φ) of a few tracked particles."""
+
+    particles: np.ndarray
+    phi: np.ndarray
+    sn: np.ndarray
+    st: np.ndarray
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One output state; arrays as in the contract (SI, Voigt 11,22,33,23,13,12, tension +)."""
+
+    x: np.ndarray
+    x0: np.ndarray
+    u: np.ndarray
+    sigma: np.ndarray
+    eps_pl: np.ndarray
+    time: float
+    delta_mm: float
+    Delta: float
+    faces: Faces | None = None
+    meso: Meso | None = None
+    path: Path | None = None
+
+    @property
+    def n_particles(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def delta_z(self) -> float:
+        """Door displacement δz (m, downward positive)."""
+        return self.delta_mm * 1.0e-3
+
+    @property
+    def settlement(self) -> np.ndarray:
+        """Vertical settlement Uz = −u_z of every particle (m, downward positive)."""
+        return -self.u[:, 2]
+
+    @property
+    def sigma_z(self) -> np.ndarray:
+        """Vertical stress, compression positive (Pa)."""
+        return -self.sigma[:, 2]
+
+
+@dataclass
+class Run:
+    """A loaded run folder. Snapshots are read on demand and kept in a per-run cache."""
+
+    path: Path
+    summary: dict
+    geometry: Geometry
+    grc: dict[str, np.ndarray]
+    snapshot_paths: list[Path]
+    case: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+    _cache: dict = field(default_factory=dict, repr=False)
+    _deltas: np.ndarray | None = field(default=None, repr=False)
+
+    def snapshot(self, i: int) -> Snapshot:
+        """The i-th snapshot (in file-name order; negative indices allowed)."""
+        if not self.snapshot_paths:
+            raise RunFolderError(f"{self.path}: no snapshots/snap_*.npz files")
+        i = range(len(self.snapshot_paths))[i]
+        if i not in self._cache:
+            self._cache[i] = load_snapshot(self.snapshot_paths[i])
+        return self._cache[i]
+
+    @property
+    def snapshot_Deltas(self) -> np.ndarray:
+        """Δ of every snapshot, read without loading the particle arrays."""
+        if self._deltas is None:
+            vals = []
+            for p in self.snapshot_paths:
+                with np.load(p) as z:
+                    if "Delta" not in z:
+                        raise RunFolderError(f"{p}: missing array 'Delta'")
+                    vals.append(float(z["Delta"]))
+            self._deltas = np.asarray(vals, dtype=float)
+        return self._deltas
+
+    def index_at_Delta(self, Delta: float) -> int:
+        """Index of the snapshot whose Δ is closest to ``Delta``."""
+        d = self.snapshot_Deltas
+        if d.size == 0:
+            raise RunFolderError(f"{self.path}: no snapshots/snap_*.npz files")
+        return int(np.argmin(np.abs(d - Delta)))
+
+    def snapshot_at_Delta(self, Delta: float) -> Snapshot:
+        return self.snapshot(self.index_at_Delta(Delta))
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise RunFolderError(f"{path}: invalid JSON ({e})") from e
+
+
+def read_csv_columns(path: Path) -> dict[str, np.ndarray]:
+    """Read a numeric CSV with a header into name → float array (non-numbers become NaN)."""
+    with open(path, newline="") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise RunFolderError(f"{path}: empty CSV file")
+    header = [h.strip() for h in rows[0]]
+    cols: dict[str, list[float]] = {h: [] for h in header}
+    for r in rows[1:]:
+        for h, v in zip(header, r):
+            try:
+                cols[h].append(float(v))
+            except ValueError:
+                cols[h].append(math.nan)
+    return {h: np.asarray(v, dtype=float) for h, v in cols.items()}
+
+
+def read_grc(path: Path, geometry: Geometry | None = None) -> dict[str, np.ndarray]:
+    """Read ``grc.csv``; derive ``Delta`` from ``delta_mm`` and ``rho`` from ``door_force_N`` if absent."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFolderError(f"{path}: missing ground reaction curve grc.csv")
+    cols = read_csv_columns(path)
+    if "Delta" not in cols and "delta_mm" in cols and geometry is not None:
+        cols["Delta"] = cols["delta_mm"] * 1.0e-3 / geometry.B
+    if "rho" not in cols and "door_force_N" in cols and geometry is not None:
+        cols["rho"] = cols["door_force_N"] / (geometry.door_area * geometry.overburden)
+    for key in ("Delta", "rho"):
+        if key not in cols:
+            raise RunFolderError(
+                f"{path}: column '{key}' missing (have {sorted(cols)}); "
+                "need Delta (or delta_mm) and rho (or door_force_N)"
+            )
+    return cols
+
+
+def _geometry(summary: dict, case: dict, where: Path) -> Geometry:
+    missing = [k for k in GEOMETRY_KEYS if k not in summary]
+    if missing:
+        raise RunFolderError(f"{where}: summary.json lacks geometry keys {missing} (SI units)")
+    return Geometry(
+        **{k: float(summary[k]) for k in GEOMETRY_KEYS},
+        z_base=float(summary.get("z_base", 0.0)),
+    )
+
+
+def _case(run_dir: Path) -> dict:
+    toml_path, json_path = run_dir / "case.resolved.toml", run_dir / "case.json"
+    if toml_path.is_file():
+        with open(toml_path, "rb") as f:
+            return tomllib.load(f)
+    if json_path.is_file():
+        return _read_json(json_path)
+    return {}
+
+
+def load_run(run_dir: str | Path) -> Run:
+    """Load a run folder's summary, geometry, GRC and snapshot list."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise RunFolderError(f"{run_dir}: not a directory")
+    summary_path = run_dir / "summary.json"
+    if not summary_path.is_file():
+        raise RunFolderError(f"{run_dir}: missing summary.json")
+    summary = _read_json(summary_path)
+    case = _case(run_dir)
+    geometry = _geometry(summary, case, summary_path)
+    meta_path = run_dir / "meta.json"
+    meta = _read_json(meta_path) if meta_path.is_file() else {}
+    grc = read_grc(run_dir / "grc.csv", geometry)
+    snaps = sorted((run_dir / "snapshots").glob("snap_*.npz"))
+    return Run(run_dir, summary, geometry, grc, snaps, case, meta)
+
+
+def _scalar(z, key: str) -> float:
+    return float(np.asarray(z[key]).reshape(-1)[0])
+
+
+def load_snapshot(path: str | Path) -> Snapshot:
+    """Read one ``snap_*.npz``; checks the required arrays and their shapes."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFolderError(f"{path}: snapshot file not found")
+    with np.load(path, allow_pickle=False) as z:
+        missing = [k for k in SNAPSHOT_KEYS if k not in z]
+        if missing:
+            raise RunFolderError(f"{path}: missing arrays {missing} (have {sorted(z.files)})")
+        x, x0, u = (np.asarray(z[k], dtype=float) for k in ("x", "x0", "u"))
+        sigma, eps_pl = np.asarray(z["sigma"], float), np.asarray(z["eps_pl"], float).reshape(-1)
+        n = x.shape[0]
+        for name, arr, shape in (("x", x, (n, 3)), ("x0", x0, (n, 3)), ("u", u, (n, 3)),
+                                 ("sigma", sigma, (n, 6)), ("eps_pl", eps_pl, (n,))):
+            if arr.shape != shape:
+                raise RunFolderError(f"{path}: array '{name}' has shape {arr.shape}, expected {shape}")
+        faces = None
+        if all(k in z for k in FACE_KEYS):
+            faces = Faces(np.asarray(z["face_centers"], float), np.asarray(z["face_area"], float),
+                          np.asarray(z["face_force_n"], float), np.asarray(z["face_group"], int))
+        meso = None
+        if all(k in z for k in MESO_KEYS):
+            meso = Meso(np.asarray(z["meso_particles"], int), np.asarray(z["meso_phi"], float),
+                        np.atleast_2d(np.asarray(z["meso_sn"], float)),
+                        np.atleast_2d(np.asarray(z["meso_st"], float)))
+        return Snapshot(x, x0, u, sigma, eps_pl, _scalar(z, "time"), _scalar(z, "delta_mm"),
+                        _scalar(z, "Delta"), faces, meso, path)
