@@ -1,0 +1,39 @@
+"""The characteristic states of a run: initial, maximum arching, load recovery, Δ = 10 %, final."""
+
+from __future__ import annotations
+
+import math
+
+from .grc import GrcMetrics
+from .options import PostOptions
+from .rundir import Run
+
+INITIAL, MAX_ARCHING, RECOVERY, DELTA_10, FINAL = (
+    "initial", "maximum arching", "load recovery", "Δ = 10 %", "final")
+
+
+def key_states(run: Run, metrics: GrcMetrics, options: PostOptions = PostOptions()) -> dict[str, int]:
+    """Snapshot index of each characteristic state (the snapshot nearest its Δ)."""
+    rec = options.recovery_Delta
+    if rec is None:
+        rec = 0.5 * (metrics.Delta_at_min + metrics.Delta_final)
+    n = len(run.snapshot_paths)
+    out = {INITIAL: 0, MAX_ARCHING: run.index_at_Delta(metrics.Delta_at_min),
+           RECOVERY: run.index_at_Delta(rec), DELTA_10: run.index_at_Delta(options.meso_Delta),
+           FINAL: n - 1}
+    return out
+
+
+def map_states(run: Run, metrics: GrcMetrics, options: PostOptions = PostOptions()) -> dict[str, int]:
+    """States drawn in the field maps: the chosen Δ, or maximum arching, Δ = 10 % and final."""
+    if options.map_Deltas is not None:
+        return {f"Δ = {100 * d:.3g} %": run.index_at_Delta(d) for d in options.map_Deltas}
+    ks = key_states(run, metrics, options)
+    return {k: ks[k] for k in (MAX_ARCHING, DELTA_10, FINAL)}
+
+
+def label(name: str, Delta: float) -> str:
+    """A state name with its Δ, for figure titles."""
+    if math.isfinite(Delta) and not name.startswith("Δ"):
+        return f"{name} (Δ = {100 * Delta:.3g} %)"
+    return name
