@@ -1,0 +1,226 @@
+"""``mesosph report RUN_DIR``: figures (PNG + PDF), a self-contained ``report.html``,
+``post.json`` (every number) and ``summary.json`` gaining ``Hc_over_B`` and ``pattern``."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import maps, plots
+from .analysis import RunAnalysis, analyse
+from .fields import settlement_profiles
+from .figstyle import save_figure
+from .mesostress import particle_curves
+from .options import PostOptions
+from .plastic import select_tracked
+from .pressure import bottom_pressure
+from .rundir import Run, RunFolderError, load_run, read_csv_columns
+from .states import DELTA_10, FINAL, INITIAL, MAX_ARCHING, RECOVERY, label
+from .stress import stress_profiles
+
+
+@dataclass(frozen=True)
+class FigureEntry:
+    name: str
+    caption: str
+    paths: dict
+
+
+def read_measured(path: str | Path) -> dict:
+    """A measured GRC (CSV with ``Delta,rho``; Δ as a fraction, or in % when any value exceeds 1)."""
+    cols = read_csv_columns(Path(path))
+    if "Delta" not in cols or "rho" not in cols:
+        raise RunFolderError(f"{path}: measured GRC needs columns Delta,rho (have {sorted(cols)})")
+    d = cols["Delta"]
+    if np.nanmax(d) > 1.0:
+        d = d / 100.0
+    return {"Delta": d, "rho": cols["rho"], "label": f"measured ({Path(path).stem})"}
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    if isinstance(v, (np.floating, float)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def _states(run: Run, names: dict[str, int], moving_only: bool = False) -> dict:
+    out = {}
+    for name, i in names.items():
+        snap = run.snapshot(i)
+        if moving_only and snap.delta_z <= 0.0:
+            continue
+        out[label(name, snap.Delta)] = snap
+    return out
+
+
+def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOptions,
+                  measured: dict | None = None) -> tuple[list[FigureEntry], list[str]]:
+    """Draw and save every figure; returns the entries and notes on skipped analyses."""
+    g = run.geometry
+    entries: list[FigureEntry] = []
+    notes: list[str] = []
+
+    def save(fig, name, caption):
+        entries.append(FigureEntry(name, caption, save_figure(fig, out_dir, name, options.formats, options.figure_dpi)))
+
+    grc = run.grc
+    save(plots.plot_grc(grc["Delta"], grc["rho"], res.metrics, g, options, measured),
+         "grc", "Ground reaction curve: arching ratio ρ against Δ, with ρmin, ρfinal, λrec and "
+         "Terzaghi's (1943) solution for K = 1 and K = K0.")
+    moving = _states(run, res.maps, moving_only=True)
+    if moving:
+        save(maps.plot_deformation(moving, g, options), "deformation",
+             "Vertical displacement Uz/δz of the mid-plane particles and the active / disturbed / "
+             "undisturbed zones.")
+        prof = {n: (*settlement_profiles(s, g, options), s.delta_z) for n, s in moving.items()}
+        save(plots.plot_settlement_profiles(prof, g, options), "settlement_profiles",
+             "Normalized settlement along profiles I–I (door centre, solid) and II–II (dashed).")
+    else:
+        notes.append("No snapshot with a moving door: deformation figures skipped.")
+    if res.esp_Delta.size:
+        save(plots.plot_esp(res.esp_Delta, res.esp_Hc_over_B, g, options), "esp",
+             "Critical height Hc of the plane of equal settlement against Δ, with the "
+             "experimental ranges of Terzaghi (1936) and Horgan & Sarsby (2002).")
+    pstates = _states(run, {k: res.key[k] for k in (MAX_ARCHING, RECOVERY, FINAL)})
+    pmaps = {n: bottom_pressure(s, g) for n, s in pstates.items()}
+    if not all(pm.from_faces for pm in pmaps.values()):
+        notes.append("Snapshots lack contact-face data: bottom pressure estimated from the bottom particle layer.")
+    save(maps.plot_pressure_maps(pmaps, g), "pressure_maps",
+         "Contact pressure on the door and the fixed bases at maximum arching, load recovery and final state.")
+    save(plots.plot_base_pressure_x(pmaps, g), "base_pressure_x",
+         "Width-averaged bottom pressure against x and the location of the peak base pressure.")
+    sstates = _states(run, {INITIAL: res.key[INITIAL], **res.maps})
+    save(maps.plot_sigma_z(sstates, g, options), "sigma_z_maps",
+         "Vertical stress σz in the mid-plane, and its ratio to the overburden γ(H − z0).")
+    save(plots.plot_stress_profiles({n: stress_profiles(s, g, options) for n, s in sstates.items()}, g),
+         "sigma_z_profiles", "σz along profiles I–I and II–II against the overburden γ(H − z).")
+    final = run.snapshot(res.key[FINAL])
+    tracked = select_tracked(final, g)
+    save(maps.plot_plastic(_states(run, res.maps), g, tracked, options), "plastic_zones",
+         "Equivalent plastic strain (failure surfaces) with the six tracked particles A–F.")
+    curves = meso_curves(run, res, tracked)
+    if curves:
+        for q, sym in (("sn", "σ̃n^I(φ)"), ("st", "σ̃t^I(φ)")):
+            save(maps.plot_meso_polar(curves, q), f"meso_polar_{q}",
+                 f"Meso-stress {sym} of the tracked particles at the four states (polar, φ from vertical).")
+            save(maps.plot_meso_surfaces(curves, q), f"meso_surface_{q}",
+                 f"Meso-stress {sym} as surfaces of revolution about the vertical axis.")
+    else:
+        notes.append("Snapshots carry no meso-scale arrays: meso-scale figures skipped.")
+    return entries, notes
+
+
+def meso_curves(run: Run, res: RunAnalysis, tracked: dict[str, int]) -> dict:
+    """label → state → (φ, σ̃n, σ̃t) at initial, maximum arching, Δ = 10 % and final (if present)."""
+    names = {k: res.key[k] for k in (INITIAL, MAX_ARCHING, DELTA_10, FINAL)}
+    snaps = _states(run, names)
+    if any(s.meso is None for s in snaps.values()):
+        return {}
+    out: dict = {}
+    for lab, pid in tracked.items():
+        try:
+            out[lab] = {n: particle_curves(s.meso, pid) for n, s in snaps.items()}
+        except KeyError:
+            continue
+    return out
+
+
+def update_summary(run: Run, res: RunAnalysis) -> dict:
+    """Add ``Hc_over_B`` (final) and ``pattern`` to summary.json; fill GRC numbers it lacks."""
+    path = run.path / "summary.json"
+    summary = json.loads(path.read_text())
+    summary["Hc_over_B"] = _jsonable(res.final["Hc_over_B"])
+    summary["pattern"] = res.final["pattern"]
+    m = res.metrics
+    for k, v in (("rho0", m.rho0), ("rho_min", m.rho_min), ("Delta_at_min", m.Delta_at_min),
+                 ("rho_final", m.rho_final), ("lambda_rec", m.lambda_rec)):
+        summary.setdefault(k, _jsonable(v))
+    path.write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "—" if not math.isfinite(v) else f"{v:.4g}"
+    if v is None:
+        return "—"
+    return html.escape(str(v))
+
+
+SUMMARY_ROWS = (
+    ("H/B", "H_over_B", ""), ("ρ0", "rho0", ""), ("ρmin", "rho_min", ""), ("Δ at ρmin", "Delta_at_min", ""),
+    ("ρfinal (ρult)", "rho_final", ""), ("λrec", "lambda_rec", ""), ("Hc/B (final)", "Hc_over_B", ""),
+    ("pattern (final)", "pattern", ""), ("B", "B", "m"), ("H", "H", "m"), ("γ", "gamma", "N/m³"),
+    ("particles", "n_particles", ""), ("steps", "n_steps", ""), ("wall time", "wall_time_s", "s"),
+)
+STATE_COLS = (
+    ("Δ", "Delta"), ("pattern", "pattern"), ("Hc/B", "Hc_over_B"), ("active height/B", "active_height_over_B"),
+    ("surface Uz/δz", "surface_settlement_ratio"), ("base peak offset/B", "base_peak_offset_B"),
+    ("base peak (kPa)", "base_peak_kPa"), ("min σz I–I (kPa)", "sigma_z_min_I_kPa"),
+    ("at z/B", "sigma_z_min_I_height_over_B"), ("max ε̄pl", "max_eps_pl"),
+)
+
+
+def render_html(run: Run, res: RunAnalysis, summary: dict, entries: list[FigureEntry], notes: list[str]) -> str:
+    """The self-contained HTML page (figures embedded as base64 PNG)."""
+    s = dict(summary, H_over_B=run.geometry.H / run.geometry.B)
+    rows = "".join(f"<tr><th>{k}</th><td>{_fmt(s.get(key))}</td><td>{u}</td></tr>" for k, key, u in SUMMARY_ROWS)
+    t = res.terzaghi
+    rows += (f"<tr><th>Terzaghi ρ, K = 1 / K0 = {t['K0']:.3f} (φ = {t['phi_deg']:g}°)</th>"
+             f"<td>{t['rho_K1']:.3f} / {t['rho_K0']:.3f}</td><td></td></tr>")
+    head = "".join(f"<th>{h}</th>" for h, _ in STATE_COLS)
+    srows = "".join(
+        f"<tr><th>{html.escape(n)}</th>" + "".join(f"<td>{_fmt(st.get(k))}</td>" for _, k in STATE_COLS) + "</tr>"
+        for n, st in res.states.items())
+    figs = []
+    for e in entries:
+        b64 = base64.b64encode(Path(e.paths["png"]).read_bytes()).decode("ascii")
+        pdf = f' (<a href="figures/{e.name}.pdf">PDF</a>)' if "pdf" in e.paths else ""
+        figs.append(f'<figure id="{e.name}"><img alt="{e.name}" src="data:image/png;base64,{b64}">'
+                    f"<figcaption>{html.escape(e.caption)}{pdf}</figcaption></figure>")
+    note_html = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
+    meta = run.meta
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>mesosph report — {html.escape(run.path.name)}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em;color:#222}}
+table{{border-collapse:collapse;margin:1em 0;font-size:90%}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:left}}
+figure{{margin:1.5em 0}}img{{max-width:100%}}figcaption{{font-size:90%;color:#444}}</style></head>
+<body><h1>Trapdoor run {html.escape(run.path.name)}</h1>
+<p>mesosph {html.escape(str(meta.get("version", "?")))}, git {html.escape(str(meta.get("git_hash", "?")))}</p>
+<h2>Summary</h2><table>{rows}</table>
+<h2>Characteristic states</h2><table><tr><th>state</th>{head}</tr>{srows}</table>
+{"<h2>Notes</h2><ul>" + note_html + "</ul>" if notes else ""}
+<h2>Figures</h2>{"".join(figs)}
+</body></html>
+"""
+
+
+def make_report(run_dir: str | Path, options: PostOptions = PostOptions(), measured_csv: str | Path | None = None,
+                smooth: int = 1) -> Path:
+    """Analyse a run folder, write ``figures/``, ``post.json``, ``report.html``; update summary.json.
+
+    Returns the path of ``report.html``.
+    """
+    run = load_run(run_dir)
+    res = analyse(run, options, smooth)
+    measured = read_measured(measured_csv) if measured_csv else None
+    entries, notes = build_figures(run, res, run.path / "figures", options, measured)
+    summary = update_summary(run, res)
+    (run.path / "post.json").write_text(json.dumps(_jsonable(res.as_dict()), indent=2, ensure_ascii=False))
+    out = run.path / "report.html"
+    out.write_text(render_html(run, res, summary, entries, notes), encoding="utf-8")
+    return out
