@@ -6,7 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize, TwoSlopeNorm
 from matplotlib.figure import Figure
 
 from .fields import ZONE_NAMES, classify_zones, normalized_settlement
@@ -18,6 +20,7 @@ from .rundir import Geometry, Snapshot
 from .sampling import midplane_mask, particle_spacing
 from .stress import overburden
 
+MESO_SYMBOL = {"sn": r"$\tilde\sigma_n^I(\varphi)$", "st": r"$\tilde\sigma_t^I(\varphi)$"}
 ZONE_COLOURS = ListedColormap(["#3b6fb6", "#f2c14e", "#d1352b"])
 
 
@@ -32,14 +35,13 @@ def _scatter(ax, snap: Snapshot, geometry: Geometry, mask: np.ndarray, values, *
     x = 1e3 * (snap.x[mask, 0] - geometry.x_door)
     z = 1e3 * (snap.x[mask, 2] - geometry.z_base)
     n = max(int(mask.sum()), 1)
-    size = float(np.clip(2.0e4 / n, 0.5, 12.0))
+    size = float(np.clip(3.5e4 / n, 0.5, 20.0))
     sc = ax.scatter(x, z, c=values[mask], s=size, marker="s", linewidths=0, rasterized=True, **kw)
-    half = 0.5e3 * geometry.B
-    ax.plot([-half, half], [0, 0], color="k", lw=3, solid_capstyle="butt")
+    half, dz = 0.5e3 * geometry.B, -1e3 * snap.delta_z
+    ax.plot([-half, half], [dz, dz], color="k", lw=3, solid_capstyle="butt")
     ax.set_aspect("equal")
     ax.set_xlim(-0.5e3 * geometry.box_length, 0.5e3 * geometry.box_length)
     ax.set_ylim(min(-1e3 * snap.delta_z, 0.0) - 5, 1e3 * geometry.H * 1.03)
-    ax.set_xlabel("x − xc (mm)")
     ax.grid(False)
     return sc
 
@@ -61,6 +63,8 @@ def plot_deformation(states: dict[str, Snapshot], geometry: Geometry, options: P
                       norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3))
     for i in range(2):
         axes[i, 0].set_ylabel("z (mm)")
+    for ax in axes[-1]:
+        ax.set_xlabel("x − xc (mm)")
     fig.colorbar(sc, ax=axes[0, :], label="Uz/δz (–)", shrink=0.9)
     cb = fig.colorbar(sz, ax=axes[1, :], ticks=[0, 1, 2], shrink=0.9)
     cb.ax.set_yticklabels([
@@ -87,6 +91,8 @@ def plot_sigma_z(states: dict[str, Snapshot], geometry: Geometry, options: PostO
                       norm=TwoSlopeNorm(vcenter=1.0, vmin=0.0, vmax=3.0))
     for i in range(2):
         axes[i, 0].set_ylabel("z (mm)")
+    for ax in axes[-1]:
+        ax.set_xlabel("x − xc (mm)")
     fig.colorbar(sc, ax=axes[0, :], label="σz (kPa, compression +)", shrink=0.9)
     fig.colorbar(sr, ax=axes[1, :], label="σz / γ(H − z0) (–)", shrink=0.9)
     return fig
@@ -110,6 +116,7 @@ def plot_plastic(states: dict[str, Snapshot], geometry: Geometry, tracked: dict[
             ax.annotate(lab, (xp, zp), xytext=(4, 4), textcoords="offset points", color="tab:cyan",
                         fontsize=9, fontweight="bold")
         ax.set_title(name)
+        ax.set_xlabel("x − xc (mm)")
     axes[0].set_ylabel("z (mm)")
     fig.colorbar(sc, ax=list(axes), label="equivalent plastic strain ε̄pl (–)", shrink=0.9)
     return fig
@@ -119,7 +126,7 @@ def plot_plastic(states: dict[str, Snapshot], geometry: Geometry, tracked: dict[
 def plot_pressure_maps(states: dict[str, PressureMap], geometry: Geometry) -> Figure:
     """Contact pressure maps on the door and bases (x–y), common colour scale."""
     n = len(states)
-    fig = new_figure(6.5, 1.6 * n + 0.8)
+    fig = new_figure(6.5, n * (5.2 * geometry.box_width / geometry.box_length + 0.6) + 0.6)
     axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
     vmax = max(float(np.nanpercentile(pm.p, 99.0)) for pm in states.values()) / 1e3
     half = 0.5e3 * geometry.B
@@ -152,7 +159,7 @@ def plot_meso_polar(curves: dict[str, dict[str, tuple]], quantity: str = "sn") -
     fig = new_figure(7.5, 2.7 * nrow + 0.5)
     axes = fig.subplots(nrow, ncol, subplot_kw={"projection": "polar"}, squeeze=False).ravel()
     k = 1 if quantity == "sn" else 2
-    symbol = "σ̃n^I(φ)" if quantity == "sn" else "σ̃t^I(φ)"
+    symbol = MESO_SYMBOL[quantity]
     for ax, lab in zip(axes, labels):
         ax.set_theta_zero_location("N")
         ax.set_theta_direction(-1)
@@ -164,8 +171,9 @@ def plot_meso_polar(curves: dict[str, dict[str, tuple]], quantity: str = "sn") -
         ax.tick_params(labelsize=6)
     for ax in axes[len(labels):]:
         ax.set_visible(False)
-    axes[0].legend(loc="lower left", bbox_to_anchor=(-0.35, -0.35), fontsize=6.5)
-    fig.suptitle(f"Meso-stress |{symbol}| (kPa), φ from the vertical axis")
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=len(names))
+    fig.suptitle(f"Meso-stress |{symbol}| (kPa) against φ, the inclination from the vertical axis")
     return fig
 
 
@@ -175,7 +183,7 @@ def plot_meso_surfaces(curves: dict[str, dict[str, tuple]], quantity: str = "sn"
     labels = list(curves)
     states = list(next(iter(curves.values())))
     k = 1 if quantity == "sn" else 2
-    fig = new_figure(1.9 * len(states) + 0.6, 1.8 * len(labels) + 0.4)
+    fig = new_figure(1.7 * len(states) + 0.6, 1.6 * len(labels) + 0.5)
     rmax = max(float(np.max(np.abs(c[k]))) for per in curves.values() for c in per.values()) / 1e3
     for i, lab in enumerate(labels):
         for j, st in enumerate(states):
@@ -187,18 +195,18 @@ def plot_meso_surfaces(curves: dict[str, dict[str, tuple]], quantity: str = "sn"
                             shade=False, rstride=1, cstride=1)
             for setlim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
                 setlim(-rmax, rmax)
-            ax.set_box_aspect((1, 1, 1))
+            ax.set_box_aspect((1, 1, 1), zoom=1.6)
             ax.set_axis_off()
             if i == 0:
                 ax.set_title(st, fontsize=7)
             if j == 0:
                 ax.text2D(-0.1, 0.5, lab, transform=ax.transAxes, fontsize=9, fontweight="bold")
-    symbol = "σ̃n^I" if quantity == "sn" else "σ̃t^I"
-    fig.suptitle(f"|{symbol}(φ)| as surfaces of revolution about z (common scale, max {rmax:.3g} kPa)")
+    fig.colorbar(ScalarMappable(Normalize(0.0, rmax), "viridis"), ax=fig.axes, shrink=0.4,
+                 label=f"|{MESO_SYMBOL[quantity]}| (kPa)")
+    fig.suptitle(f"|{MESO_SYMBOL[quantity]}| as surfaces of revolution about z "
+                 f"(common scale, max {rmax:.3g} kPa)")
     return fig
 
 
 def _colours(t: np.ndarray):
-    from matplotlib import colormaps
-
     return colormaps["viridis"](np.clip(t, 0.0, 1.0))

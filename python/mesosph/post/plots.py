@@ -120,7 +120,7 @@ def plot_stress_profiles(states: dict[str, StressProfiles], geometry: Geometry) 
 @styled
 def plot_base_pressure_x(states: dict[str, PressureMap], geometry: Geometry) -> Figure:
     """Width-averaged bottom pressure against x, the door shaded and the base peaks marked."""
-    fig = new_figure(6.5, 3.8)
+    fig = new_figure(8.5, 3.8)
     ax = fig.add_subplot()
     ax.axvspan(-0.5, 0.5, color="0.85", label="trapdoor")
     ax.axhline(geometry.overburden / 1e3, color="k", ls=":", lw=1.0, label="γH")
@@ -136,7 +136,7 @@ def plot_base_pressure_x(states: dict[str, PressureMap], geometry: Geometry) -> 
     ax.set_ylabel("bottom pressure (kPa, width average)")
     ax.set_ylim(bottom=0.0)
     ax.set_title("Pressure on the bottom along x")
-    ax.legend(loc="upper right", ncol=2)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

@@ -76,12 +76,32 @@ def _bin_sum(x_edges, y_edges, xy: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
+def axis_edges(centres: np.ndarray, lo: float, hi: float, h: float) -> np.ndarray:
+    """Cell edges on [lo, hi]: midway between the distinct face centres of a structured mesh,
+    else uniform cells of about ``h``."""
+    u = np.unique(np.round(centres[(centres >= lo) & (centres <= hi)], 9))
+    if 0 < u.size <= 2.0 * (hi - lo) / h + 2:
+        return np.concatenate([[lo], 0.5 * (u[1:] + u[:-1]), [hi]])
+    return np.linspace(lo, hi, max(1, math.ceil((hi - lo) / h - 1e-9)) + 1)
+
+
+def face_edges(faces: Faces, geometry: Geometry, groups, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """x edges per bottom region (left base, door, right base; on the door edges) and y edges."""
+    sel = np.isin(faces.group, groups)
+    c = faces.centers[sel]
+    xl, xr = geometry.x_door - 0.5 * geometry.B, geometry.x_door + 0.5 * geometry.B
+    parts = [axis_edges(c[:, 0], a, b, h) for a, b in ((0.0, xl), (xl, xr), (xr, geometry.box_length))
+             if np.any((c[:, 0] >= a) & (c[:, 0] <= b))]
+    x_edges = np.unique(np.concatenate(parts))
+    return x_edges, axis_edges(c[:, 1], 0.0, geometry.box_width, h)
+
+
 def pressure_map(faces: Faces, geometry: Geometry, groups=BOTTOM_GROUPS, h: float | None = None) -> PressureMap:
     """Force-conserving pressure map of the chosen face groups (default door and both bases)."""
     sel = np.isin(faces.group, groups)
     if not sel.any():
         raise ValueError(f"no faces in groups {groups}")
-    x_edges, y_edges = bottom_edges(geometry, h or face_size(faces, groups))
+    x_edges, y_edges = face_edges(faces, geometry, groups, h or face_size(faces, groups))
     force = _bin_sum(x_edges, y_edges, faces.centers[sel], faces.force_n[sel])
     area = np.outer(np.diff(x_edges), np.diff(y_edges))
     return PressureMap(x_edges, y_edges, force / area, True)

@@ -114,7 +114,7 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
          "Equivalent plastic strain (failure surfaces) with the six tracked particles A–F.")
     curves = meso_curves(run, res, tracked)
     if curves:
-        for q, sym in (("sn", "σ̃n^I(φ)"), ("st", "σ̃t^I(φ)")):
+        for q, sym in (("sn", "σ̃n^I(φ) (normal)"), ("st", "σ̃t^I(φ) (along t)")):
             save(maps.plot_meso_polar(curves, q), f"meso_polar_{q}",
                  f"Meso-stress {sym} of the tracked particles at the four states (polar, φ from vertical).")
             save(maps.plot_meso_surfaces(curves, q), f"meso_surface_{q}",

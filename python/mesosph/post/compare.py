@@ -1,0 +1,80 @@
+"""``mesosph compare DIR1 DIR2 ...``: overlay the GRCs of several runs and tabulate their summaries."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import math
+from pathlib import Path
+
+from .fields import deformation_pattern
+from .figstyle import save_figure
+from .grc import grc_metrics
+from .options import PostOptions
+from .plots import plot_grc_overlay
+from .rundir import Run, load_run
+
+COLUMNS = ("run", "H_over_B", "rho0", "rho_min", "Delta_at_min", "rho_final", "lambda_rec",
+           "Hc_over_B", "pattern", "n_particles", "n_steps", "wall_time_s")
+
+
+def run_row(run: Run, options: PostOptions = PostOptions()) -> dict:
+    """Summary numbers of one run: GRC metrics recomputed from grc.csv, Hc/B and pattern from
+    summary.json when the report wrote them, else from the last snapshot."""
+    s = run.summary
+    m = grc_metrics(run.grc["Delta"], run.grc["rho"])
+    row = {"run": run.path.name, "H_over_B": run.geometry.H / run.geometry.B, **{
+        k: getattr(m, k) for k in ("rho0", "rho_min", "Delta_at_min", "rho_final", "lambda_rec")}}
+    if "pattern" in s:
+        row["Hc_over_B"], row["pattern"] = s.get("Hc_over_B"), s["pattern"]
+    elif run.snapshot_paths:
+        pr = deformation_pattern(run.snapshot(-1), run.geometry, options)
+        row["Hc_over_B"], row["pattern"] = pr.Hc / run.geometry.B, pr.pattern
+    for k in ("n_particles", "n_steps", "wall_time_s"):
+        row[k] = s.get(k)
+    return row
+
+
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—"
+    return f"{v:.4g}" if isinstance(v, float) else html.escape(str(v))
+
+
+def compare(run_dirs, out_dir, options: PostOptions = PostOptions()) -> Path:
+    """Write ``grc_compare.(png|pdf)``, ``summary_table.csv`` and ``compare.html`` in ``out_dir``.
+
+    Returns the path of ``compare.html``.
+    """
+    runs = [load_run(d) for d in run_dirs]
+    if not runs:
+        raise ValueError("compare needs at least one run folder")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = [r.path.name for r in runs]
+    if len(set(names)) < len(names):
+        names = [str(r.path) for r in runs]
+    curves = [(n, r.grc["Delta"], r.grc["rho"]) for n, r in zip(names, runs)]
+    fig = plot_grc_overlay(curves, options.phi_deg, [r.geometry.H / r.geometry.B for r in runs])
+    paths = save_figure(fig, out_dir, "grc_compare", options.formats, options.figure_dpi)
+    rows = [dict(run_row(r, options), run=n) for n, r in zip(names, runs)]
+    with open(out_dir / "summary_table.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    head = "".join(f"<th>{c}</th>" for c in COLUMNS)
+    body = "".join("<tr>" + "".join(f"<td>{_fmt(r.get(c))}</td>" for c in COLUMNS) + "</tr>" for r in rows)
+    b64 = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>mesosph compare</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}}
+table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:3px 8px}}img{{max-width:100%}}</style>
+</head><body><h1>Comparison of {len(runs)} trapdoor runs</h1>
+<table><tr>{head}</tr>{body}</table>
+<figure><img alt="grc_compare" src="data:image/png;base64,{b64}"><figcaption>Ground reaction curves.</figcaption></figure>
+</body></html>
+"""
+    out = out_dir / "compare.html"
+    out.write_text(page, encoding="utf-8")
+    return out
