@@ -57,7 +57,8 @@ def compare(run_dirs, out_dir, options: PostOptions = PostOptions()) -> Path:
         names = [str(r.path) for r in runs]
     curves = [(n, r.grc["Delta"], r.grc["rho"]) for n, r in zip(names, runs)]
     fig = plot_grc_overlay(curves, options.phi_deg, [r.geometry.H / r.geometry.B for r in runs])
-    paths = save_figure(fig, out_dir, "grc_compare", options.formats, options.figure_dpi)
+    formats = ("png",) + tuple(f for f in options.formats if f != "png")  # png is embedded
+    paths = save_figure(fig, out_dir, "grc_compare", formats, options.figure_dpi)
     rows = [dict(run_row(r, options), run=n) for n, r in zip(names, runs)]
     with open(out_dir / "summary_table.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")

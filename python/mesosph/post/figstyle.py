@@ -22,7 +22,6 @@ STYLE = {
     "ytick.labelsize": 8,
     "axes.grid": True,
     "grid.alpha": 0.3,
-    "figure.constrained_layout.use": True,
     "savefig.bbox": "tight",
     "pdf.fonttype": 42,
 }
@@ -48,9 +47,10 @@ def styled(func):
     return wrapper
 
 
-def new_figure(width_in: float = 6.0, height_in: float = 4.0) -> Figure:
+def new_figure(width_in: float = 6.0, height_in: float = 4.0, layout: str | None = "constrained") -> Figure:
+    """A figure outside pyplot; ``layout=None`` for grids of polar / 3D axes (faster to save)."""
     with style():
-        return Figure(figsize=(width_in, height_in), layout="constrained")
+        return Figure(figsize=(width_in, height_in), layout=layout)
 
 
 def save_figure(fig: Figure, out_dir: Path, name: str, formats=("png", "pdf"), dpi: int = 150) -> dict[str, Path]:

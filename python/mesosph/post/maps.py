@@ -156,7 +156,9 @@ def plot_meso_polar(curves: dict[str, dict[str, tuple]], quantity: str = "sn") -
     labels = list(curves)
     ncol = 3
     nrow = math.ceil(len(labels) / ncol)
-    fig = new_figure(7.5, 2.7 * nrow + 0.5)
+    fig = new_figure(7.5, 2.7 * nrow + 1.2, layout=None)
+    fig.subplots_adjust(left=0.05, right=0.95, top=1 - 0.85 / fig.get_figheight(),
+                        bottom=0.6 / fig.get_figheight(), hspace=0.45, wspace=0.35)
     axes = fig.subplots(nrow, ncol, subplot_kw={"projection": "polar"}, squeeze=False).ravel()
     k = 1 if quantity == "sn" else 2
     symbol = MESO_SYMBOL[quantity]
@@ -172,7 +174,7 @@ def plot_meso_polar(curves: dict[str, dict[str, tuple]], quantity: str = "sn") -
     for ax in axes[len(labels):]:
         ax.set_visible(False)
     handles, names = axes[0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="outside lower center", ncol=len(names))
+    fig.legend(handles, names, loc="lower center", ncol=len(names))
     fig.suptitle(f"Meso-stress |{symbol}| (kPa) against φ, the inclination from the vertical axis")
     return fig
 
@@ -183,7 +185,9 @@ def plot_meso_surfaces(curves: dict[str, dict[str, tuple]], quantity: str = "sn"
     labels = list(curves)
     states = list(next(iter(curves.values())))
     k = 1 if quantity == "sn" else 2
-    fig = new_figure(1.7 * len(states) + 0.6, 1.6 * len(labels) + 0.5)
+    fig = new_figure(1.7 * len(states) + 1.2, 1.6 * len(labels) + 0.8, layout=None)
+    fig.subplots_adjust(left=0.05, right=0.85, top=1 - 0.75 / fig.get_figheight(), bottom=0.02,
+                        hspace=0.05, wspace=0.05)
     rmax = max(float(np.max(np.abs(c[k]))) for per in curves.values() for c in per.values()) / 1e3
     for i, lab in enumerate(labels):
         for j, st in enumerate(states):
@@ -192,7 +196,7 @@ def plot_meso_surfaces(curves: dict[str, dict[str, tuple]], quantity: str = "sn"
             X, Y, Z = surface_of_revolution(phi, vals, n_theta=25)
             R = np.sqrt(X ** 2 + Y ** 2 + Z ** 2)
             ax.plot_surface(X, Y, Z, facecolors=_colours(R / rmax), linewidth=0, antialiased=False,
-                            shade=False, rstride=1, cstride=1)
+                            shade=False, rstride=1, cstride=1, rasterized=True)
             for setlim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
                 setlim(-rmax, rmax)
             ax.set_box_aspect((1, 1, 1), zoom=1.6)
@@ -201,7 +205,8 @@ def plot_meso_surfaces(curves: dict[str, dict[str, tuple]], quantity: str = "sn"
                 ax.set_title(st, fontsize=7)
             if j == 0:
                 ax.text2D(-0.1, 0.5, lab, transform=ax.transAxes, fontsize=9, fontweight="bold")
-    fig.colorbar(ScalarMappable(Normalize(0.0, rmax), "viridis"), ax=fig.axes, shrink=0.4,
+    cax = fig.add_axes((0.88, 0.3, 0.02, 0.4))
+    fig.colorbar(ScalarMappable(Normalize(0.0, rmax), "viridis"), cax=cax,
                  label=f"|{MESO_SYMBOL[quantity]}| (kPa)")
     fig.suptitle(f"|{MESO_SYMBOL[quantity]}| as surfaces of revolution about z "
                  f"(common scale, max {rmax:.3g} kPa)")

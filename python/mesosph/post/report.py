@@ -74,8 +74,10 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
     entries: list[FigureEntry] = []
     notes: list[str] = []
 
+    formats = ("png",) + tuple(f for f in options.formats if f != "png")  # png is embedded
+
     def save(fig, name, caption):
-        entries.append(FigureEntry(name, caption, save_figure(fig, out_dir, name, options.formats, options.figure_dpi)))
+        entries.append(FigureEntry(name, caption, save_figure(fig, out_dir, name, formats, options.figure_dpi)))
 
     grc = run.grc
     save(plots.plot_grc(grc["Delta"], grc["rho"], res.metrics, g, options, measured),
@@ -114,9 +116,11 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
          "Equivalent plastic strain (failure surfaces) with the six tracked particles A–F.")
     curves = meso_curves(run, res, tracked)
     if curves:
-        for q, sym in (("sn", "σ̃n^I(φ) (normal)"), ("st", "σ̃t^I(φ) (along t)")):
+        syms = {"sn": "σ̃n^I(φ) (normal)", "st": "σ̃t^I(φ) (along t)"}
+        for q, sym in syms.items():
             save(maps.plot_meso_polar(curves, q), f"meso_polar_{q}",
                  f"Meso-stress {sym} of the tracked particles at the four states (polar, φ from vertical).")
+        for q, sym in syms.items():
             save(maps.plot_meso_surfaces(curves, q), f"meso_surface_{q}",
                  f"Meso-stress {sym} as surfaces of revolution about the vertical axis.")
     else:

@@ -41,11 +41,19 @@ def stress_profiles(snap: Snapshot, geometry: Geometry, options: PostOptions = P
 
 
 def local_minimum_I(sp: StressProfiles) -> tuple[float, float]:
-    """Height (m) and value (Pa) of the smallest σz along I–I (the seed's arch crown)."""
-    if sp.sigma_I.size == 0:
+    """Height (m) and value (Pa) of the deepest interior local minimum of σz along I–I.
+
+    The seed's arch: below the surface σz grows, falls to a local minimum some distance above
+    the door, then grows faster than γ(H − z). NaN when the profile has no interior minimum.
+    """
+    s = sp.sigma_I
+    if s.size < 3:
         return float("nan"), float("nan")
-    i = int(np.argmin(sp.sigma_I))
-    return float(sp.z_I[i]), float(sp.sigma_I[i])
+    interior = np.flatnonzero((s[1:-1] <= s[:-2]) & (s[1:-1] < s[2:])) + 1
+    if interior.size == 0:
+        return float("nan"), float("nan")
+    i = int(interior[np.argmin(s[interior])])
+    return float(sp.z_I[i]), float(s[i])
 
 
 def overstressed(snap: Snapshot, geometry: Geometry) -> np.ndarray:

@@ -8,7 +8,8 @@ door tapering to 0 at 1.25 B from the centre (so profile II–II at 1.5 B sees o
 * ``equal``:     the same with Hm given (< H), so the ESP sits at Hc = Hm·(1 − limit·S/δz).
 
 The GRC is ρ = 1 − (1 − ρm)(Δ/Δm)(2 − Δ/Δm) up to Δm, then ρm + λ(Δ − Δm); base pressure has a
-Gaussian peak at ``peak_offset`` beside each door edge; the door pressure is ρ·γH with a zero-mean
+Gaussian peak at ``peak_offset`` beside each door edge; σz is relieved over the door
+with a local minimum near 0.2 H (:func:`arch_shape`); the door pressure is ρ·γH with a zero-mean
 stripe, so the door faces sum to the door force of grc.csv.
 """
 
@@ -87,6 +88,11 @@ def settlement_field(x0: np.ndarray, Delta: float, case: SyntheticCase) -> np.nd
     else:
         raise ValueError(f"unknown synthetic pattern {case.pattern!r}")
     return dz * (a + b * m)
+
+
+def arch_shape(z: np.ndarray, case: SyntheticCase) -> np.ndarray:
+    """Relief of σz over the door: σz = γ(H − z)·[1 − (1 − ρ)·b(x)·exp(−((z − 0.2H)/0.15H)²)]."""
+    return np.exp(-(((z - 0.2 * case.H) / (0.15 * case.H)) ** 2))
 
 
 def lattice(case: SyntheticCase) -> np.ndarray:
@@ -169,7 +175,7 @@ def write_synthetic_run(root: str | Path, case: SyntheticCase = SyntheticCase())
         x = x0 + u
         dx = x0[:, 0] - xc
         depth = case.H - x0[:, 2]
-        arch = (1.0 - float(synthetic_rho(D, case))) * door_taper(dx, case.B) * np.sin(math.pi * x0[:, 2] / case.H)
+        arch = (1.0 - float(synthetic_rho(D, case))) * door_taper(dx, case.B) * arch_shape(x0[:, 2], case)
         szz = -case.gamma * depth * (1.0 - arch)
         sigma = np.zeros((n, 6))
         sigma[:, 0] = sigma[:, 1] = 0.5 * szz

@@ -1,0 +1,73 @@
+"""The report of a synthetic run folder: every figure written and embedded, summary.json updated;
+compare overlays several runs."""
+
+import base64
+import csv
+import json
+import math
+import re
+import shutil
+
+import pytest
+
+from post_fixtures import FAST, SyntheticCase, equal_run, pattern_runs  # noqa: F401
+
+from mesosph.post.compare import compare
+from mesosph.post.report import make_report
+from mesosph.post.synthetic import synthetic_Hc
+
+FIGURES = ("grc", "deformation", "settlement_profiles", "esp", "pressure_maps", "base_pressure_x",
+           "sigma_z_maps", "sigma_z_profiles", "plastic_zones", "meso_polar_sn", "meso_polar_st",
+           "meso_surface_sn", "meso_surface_st")
+
+
+@pytest.fixture(scope="module")
+def reported(equal_run, tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("rep") / "run"
+    shutil.copytree(equal_run, run_dir)
+    (run_dir / "measured.csv").write_text("Delta,rho\n0,1\n2.5,0.25\n10,0.35\n")  # Δ in %
+    return run_dir, make_report(run_dir, FAST, measured_csv=run_dir / "measured.csv")
+
+
+def test_every_figure_written_and_embedded(reported):
+    run_dir, html_path = reported
+    assert html_path == run_dir / "report.html"
+    page = html_path.read_text(encoding="utf-8")
+    embedded = re.findall(r'<figure id="([a-z_]+)"><img alt="[a-z_]+" src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
+    assert [name for name, _ in embedded] == list(FIGURES)
+    for name, b64 in embedded:
+        png = run_dir / "figures" / f"{name}.png"
+        assert (run_dir / "figures" / f"{name}.pdf").stat().st_size > 1000
+        assert base64.b64decode(b64) == png.read_bytes()  # the page is self-contained
+    assert "<table>" in page and "ρmin" in page and "equal settlement" in page
+
+
+def test_summary_gains_hc_and_pattern(reported):
+    run_dir, _ = reported
+    s = json.loads((run_dir / "summary.json").read_text())
+    case = SyntheticCase()
+    assert s["pattern"] == "equal settlement"
+    assert s["Hc_over_B"] == pytest.approx(synthetic_Hc(0.2, case) / case.B, abs=0.05)
+    assert s["rho_min"] == 0.2 and s["B"] == 0.15  # solver numbers untouched
+    post = json.loads((run_dir / "post.json").read_text())
+    assert post["grc"]["lambda_rec"] == pytest.approx(1.5)
+    assert post["grc"]["Delta_at_min"] == pytest.approx(0.03)
+    assert post["terzaghi"]["rho_K1"] == pytest.approx(0.2144, abs=1e-4)
+    states = post["states"]
+    assert states["maximum arching"]["Delta"] == 0.03 and states["final"]["Delta"] == 0.2
+    assert states["load recovery"]["Delta"] == 0.1  # nearest snapshot to (0.03 + 0.2)/2
+    assert states["final"]["base_peak_offset_B"] == pytest.approx(0.4, abs=0.05)
+    assert states["final"]["rho_faces"] == pytest.approx(0.455, rel=1e-9)
+
+
+def test_compare_overlays_and_tabulates(pattern_runs, tmp_path):
+    dirs = [pattern_runs[p][0] for p in ("trapezoid", "triangle", "equal")]
+    out = compare(dirs, tmp_path / "cmp", FAST)
+    assert out.name == "compare.html" and (tmp_path / "cmp" / "grc_compare.pdf").is_file()
+    assert "data:image/png;base64," in out.read_text(encoding="utf-8")
+    with open(tmp_path / "cmp" / "summary_table.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["pattern"] for r in rows] == ["trapezoid", "triangle", "equal settlement"]
+    assert [float(r["H_over_B"]) for r in rows] == [1.0, 2.0, 4.0]
+    assert all(float(r["lambda_rec"]) == pytest.approx(1.5) for r in rows)
+    assert math.isclose(float(rows[2]["Hc_over_B"]), 2.5 * (1 - 1.5e-3 / 0.2), abs_tol=0.05)

@@ -1,0 +1,51 @@
+"""The run-folder loader: contract checks and clear errors."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from post_fixtures import equal_run  # noqa: F401
+
+from mesosph.post import RunFolderError, load_run, load_snapshot
+
+
+def test_loads_synthetic_run(equal_run):
+    run = load_run(equal_run)
+    assert run.geometry.H == pytest.approx(0.6) and run.geometry.x_door == pytest.approx(0.35)
+    assert run.snapshot_Deltas.tolist() == [0.0, 0.01, 0.03, 0.06, 0.1, 0.15, 0.2]
+    snap = run.snapshot(-1)
+    assert snap.delta_mm == pytest.approx(30.0) and snap.delta_z == pytest.approx(0.03)
+    assert snap.sigma.shape == (snap.n_particles, 6) and snap.faces is not None and snap.meso is not None
+    assert run.index_at_Delta(0.11) == 4
+    assert "extra" in run.grc  # tolerant of additional columns
+
+
+def test_missing_pieces_are_named(equal_run, tmp_path):
+    with pytest.raises(RunFolderError, match="summary.json"):
+        load_run(tmp_path)
+    d = tmp_path / "run"
+    shutil.copytree(equal_run, d)
+    s = json.loads((d / "summary.json").read_text())
+    del s["box_width"]
+    (d / "summary.json").write_text(json.dumps(s))
+    with pytest.raises(RunFolderError, match="box_width"):
+        load_run(d)
+    bad = tmp_path / "snap_000000.npz"
+    np.savez(bad, x=np.zeros((2, 3)))
+    with pytest.raises(RunFolderError, match="sigma"):
+        load_snapshot(bad)
+    np.savez(bad, x=np.zeros((2, 3)), x0=np.zeros((2, 3)), u=np.zeros((2, 3)), sigma=np.zeros((2, 3)),
+             eps_pl=np.zeros(2), time=0.0, delta_mm=0.0, Delta=0.0)
+    with pytest.raises(RunFolderError, match="shape"):
+        load_snapshot(bad)
+
+
+def test_grc_without_rho_column_is_an_error(tmp_path):
+    from mesosph.post.rundir import read_grc
+
+    p = tmp_path / "grc.csv"
+    p.write_text("time,Delta\n0,0\n")
+    with pytest.raises(RunFolderError, match="rho"):
+        read_grc(p)
