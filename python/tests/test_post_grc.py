@@ -61,3 +61,14 @@ def test_read_grc_derives_rho_from_door_force(tmp_path):
     np.testing.assert_allclose(cols["rho"], [0.5, 0.25])
     np.testing.assert_allclose(cols["Delta"], [0.0, 0.1])
     assert "wall" in cols
+
+
+def test_measured_curve_percent_or_fraction(tmp_path):
+    from mesosph.post.report import read_measured
+
+    p = tmp_path / "exp.csv"
+    p.write_text("Delta,rho\n0,1\n5,0.3\n20,0.4\n")
+    m = read_measured(p)
+    np.testing.assert_allclose(m["Delta"], [0.0, 0.05, 0.2])
+    p.write_text("Delta,rho\n0,1\n0.05,0.3\n")
+    np.testing.assert_allclose(read_measured(p)["Delta"], [0.0, 0.05])

@@ -26,6 +26,8 @@ class RunAnalysis:
     states: dict[str, dict] = field(default_factory=dict)
     esp_Delta: np.ndarray = field(default_factory=lambda: np.zeros(0))
     esp_Hc_over_B: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    peak_Delta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    peak_offset_B: np.ndarray = field(default_factory=lambda: np.zeros(0))
     terzaghi: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -38,6 +40,7 @@ class RunAnalysis:
             "terzaghi": self.terzaghi,
             "states": self.states,
             "esp_history": {"Delta": self.esp_Delta.tolist(), "Hc_over_B": self.esp_Hc_over_B.tolist()},
+            "base_peak_history": {"Delta": self.peak_Delta.tolist(), "offset_B": self.peak_offset_B.tolist()},
         }
 
 
@@ -70,6 +73,16 @@ def state_numbers(run: Run, index: int, options: PostOptions) -> dict:
     return out
 
 
+def base_peak_history(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """Δ and the distance of the peak base pressure from the door edge (in B) of every snapshot."""
+    d, off = [], []
+    for i in range(len(run.snapshot_paths)):
+        snap = run.snapshot(i)
+        d.append(snap.Delta)
+        off.append(base_peak(bottom_pressure(snap, run.geometry), run.geometry).offset_B)
+    return np.asarray(d), np.asarray(off)
+
+
 def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> RunAnalysis:
     """Compute every number the report shows."""
     metrics = grc_metrics(run.grc["Delta"], run.grc["rho"], smooth)
@@ -79,6 +92,7 @@ def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> 
     for name, i in {**key, **maps}.items():
         res.states[name] = state_numbers(run, i, options)
     res.esp_Delta, res.esp_Hc_over_B = esp_history(run, options)
+    res.peak_Delta, res.peak_offset_B = base_peak_history(run)
     hb = run.geometry.H / run.geometry.B
     K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
     res.terzaghi = {"phi_deg": options.phi_deg, "K0": K0,

@@ -22,8 +22,6 @@ STYLE = {
     "ytick.labelsize": 8,
     "axes.grid": True,
     "grid.alpha": 0.3,
-    "savefig.bbox": "tight",
-    "pdf.fonttype": 42,
 }
 
 STATE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
