@@ -49,3 +49,13 @@ def test_grc_without_rho_column_is_an_error(tmp_path):
     p.write_text("time,Delta\n0,0\n")
     with pytest.raises(RunFolderError, match="rho"):
         read_grc(p)
+
+
+def test_snapshot_cache_is_bounded(equal_run):
+    run = load_run(equal_run)
+    run.cache_size = 2
+    first = run.snapshot(0)
+    assert run.snapshot(0) is first
+    run.snapshot(1), run.snapshot(2)
+    assert len(run._cache) == 2 and run.snapshot(0) is not first
+    assert np.array_equal(run.snapshot(0).x, first.x)

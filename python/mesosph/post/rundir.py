@@ -123,7 +123,7 @@ class Snapshot:
 
 @dataclass
 class Run:
-    """A loaded run folder. Snapshots are read on demand and kept in a per-run cache."""
+    """A loaded run folder. Snapshots are read on demand and kept in a small per-run LRU cache."""
 
     path: Path
     summary: dict
@@ -132,6 +132,8 @@ class Run:
     snapshot_paths: list[Path]
     case: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    cache_size: int = 8
+    """Snapshots kept in memory (least recently used dropped first)."""
     _cache: dict = field(default_factory=dict, repr=False)
     _deltas: np.ndarray | None = field(default=None, repr=False)
 
@@ -140,8 +142,12 @@ class Run:
         if not self.snapshot_paths:
             raise RunFolderError(f"{self.path}: no snapshots/snap_*.npz files")
         i = range(len(self.snapshot_paths))[i]
-        if i not in self._cache:
+        if i in self._cache:
+            self._cache[i] = self._cache.pop(i)  # most recently used last
+        else:
             self._cache[i] = load_snapshot(self.snapshot_paths[i])
+            while len(self._cache) > self.cache_size:
+                self._cache.pop(next(iter(self._cache)))
         return self._cache[i]
 
     @property
