@@ -90,7 +90,7 @@ def plot_esp(Delta: np.ndarray, Hc_over_B: np.ndarray, geometry: Geometry,
                 label="no plane of equal settlement")
     ax.set_xlabel("normalized door displacement Δ = δz/B (%)")
     ax.set_ylabel("critical height Hc/B (–)")
-    ax.set_ylim(0.0, geometry.H / geometry.B * 1.1)
+    ax.set_ylim(0.0, max(geometry.H / geometry.B, t1) * 1.1)
     ax.set_xlim(left=0.0)
     ax.set_title("Plane of equal settlement")
     ax.legend(loc="lower right")
