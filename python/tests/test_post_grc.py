@@ -38,10 +38,11 @@ def test_metrics_of_analytic_curve():
 
 
 def test_metrics_ignore_stage_one_and_nan_rows():
-    d = np.array([-1.0, 0.0, 0.01, 0.02, np.nan, 0.04])
-    r = np.array([5.0, 1.0, 0.5, 0.3, 0.0, 0.4])
+    # stage I rows (Δ = 0, settling transients with a spurious dip) then the loading stage
+    d = np.array([0.0, 0.0, 0.0, 0.01, 0.02, np.nan, 0.04])
+    r = np.array([0.1, 0.8, 1.02, 0.5, 0.3, 0.0, 0.4])
     m = grc_metrics(d, r)
-    assert (m.rho0, m.rho_min, m.Delta_at_min) == (1.0, 0.3, 0.02)
+    assert (m.rho0, m.rho_min, m.Delta_at_min) == (1.02, 0.3, 0.02)
     assert m.lambda_rec == pytest.approx((0.4 - 0.3) / 0.02)
 
 

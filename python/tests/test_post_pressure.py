@@ -60,3 +60,22 @@ def test_particle_estimate_at_rest_is_overburden(equal_run):
     s = SyntheticCase().spacing
     # bottom particle layer sits at z = s/2: σz = γ(H − s/2)
     np.testing.assert_allclose(pm.p[np.isfinite(pm.p)], run.geometry.gamma * (run.geometry.H - 0.5 * s), rtol=1e-9)
+
+
+def test_door_only_faces_fill_bases_from_particles(equal_run):
+    import dataclasses
+
+    from mesosph.post.rundir import Faces
+
+    run = load_run(equal_run)
+    snap = run.snapshot(0)
+    f = snap.faces
+    door = f.group == FACE_DOOR
+    only_door = Faces(f.centers[door], f.area[door], f.force_n[door], f.group[door])
+    pm = bottom_pressure(dataclasses.replace(snap, faces=only_door), run.geometry)
+    assert pm.source == "faces + particles"
+    g = run.geometry
+    assert pm.force(g.x_door - 0.5 * g.B, g.x_door + 0.5 * g.B) == pytest.approx(door_force(only_door), rel=1e-12)
+    x, p = pm.profile_x()
+    base = np.abs(x - g.x_door) > 0.5 * g.B
+    np.testing.assert_allclose(p[base], g.gamma * (g.H - 0.5 * SyntheticCase().spacing), rtol=1e-9)

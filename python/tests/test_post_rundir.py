@@ -59,3 +59,15 @@ def test_snapshot_cache_is_bounded(equal_run):
     run.snapshot(1), run.snapshot(2)
     assert len(run._cache) == 2 and run.snapshot(0) is not first
     assert np.array_equal(run.snapshot(0).x, first.x)
+
+
+def test_particle_ids_map_to_rows(tmp_path):
+    p = tmp_path / "snap_000001.npz"
+    ids = np.array([30, 10, 20])
+    np.savez(p, x=np.zeros((3, 3)), x0=np.zeros((3, 3)), u=np.zeros((3, 3)), sigma=np.zeros((3, 6)),
+             eps_pl=np.zeros(3), time=0.0, delta_mm=0.0, Delta=0.0, id=ids)
+    snap = load_snapshot(p)
+    assert snap.rows([10, 30]).tolist() == [1, 0]
+    assert snap.id_of([2]).tolist() == [20]
+    with pytest.raises(KeyError):
+        snap.rows([11])

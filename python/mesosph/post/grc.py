@@ -51,16 +51,24 @@ def running_mean(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def stage_two(Delta: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Finite samples with Δ ≥ 0 (the loading stage), in the order written."""
+    """The loading stage: finite samples from the last one at Δ ≤ 0 (end of the equilibrium
+    stage, the ρ0 state) onward, in the order written."""
     Delta, rho = np.asarray(Delta, float), np.asarray(rho, float)
-    ok = np.isfinite(Delta) & np.isfinite(rho) & (Delta >= 0.0)
-    if not ok.any():
-        raise ValueError("ground reaction curve has no finite samples with Δ ≥ 0")
-    return Delta[ok], rho[ok]
+    ok = np.isfinite(Delta) & np.isfinite(rho)
+    Delta, rho = Delta[ok], rho[ok]
+    if Delta.size == 0:
+        raise ValueError("ground reaction curve has no finite samples")
+    at_rest = np.flatnonzero(Delta <= 0.0)
+    start = int(at_rest[-1]) if at_rest.size else 0
+    keep = np.arange(Delta.size) >= start
+    keep &= Delta >= 0.0
+    if not keep.any():
+        raise ValueError("ground reaction curve has no samples with Δ ≥ 0")
+    return Delta[keep], rho[keep]
 
 
 def grc_metrics(Delta: np.ndarray, rho: np.ndarray, smooth: int = 1) -> GrcMetrics:
-    """ρ0 (first sample), ρmin and Δ at ρmin, ρfinal (last sample) and the load recovery index.
+    """ρ0 (start of loading), ρmin and Δ at ρmin, ρfinal (last sample) and the load recovery index.
 
     λrec = (ρf − ρm)/(Δf − Δm), the seed's slope from maximum arching to the final state
     (NaN when the minimum is the last sample). ``smooth`` > 1 applies a running mean before

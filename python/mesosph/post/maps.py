@@ -110,7 +110,8 @@ def plot_plastic(states: dict[str, Snapshot], geometry: Geometry, tracked: dict[
     for ax, (name, snap) in zip(axes, states.items()):
         m = _midplane(snap, geometry, options)
         sc = _scatter(ax, snap, geometry, m, snap.eps_pl, cmap="magma_r", vmin=0.0, vmax=vmax)
-        for lab, i in tracked.items():
+        for lab, pid in tracked.items():
+            i = int(snap.rows([pid])[0])
             xp, zp = 1e3 * (snap.x[i, 0] - geometry.x_door), 1e3 * (snap.x[i, 2] - geometry.z_base)
             ax.plot(xp, zp, "o", mfc="none", mec="tab:cyan", ms=7, mew=1.5)
             ax.annotate(lab, (xp, zp), xytext=(4, 4), textcoords="offset points", color="tab:cyan",
@@ -136,7 +137,8 @@ def plot_pressure_maps(states: dict[str, PressureMap], geometry: Geometry) -> Fi
         mesh = ax.pcolormesh(X, Y, pm.p.T / 1e3, cmap="jet", vmin=0.0, vmax=vmax, rasterized=True)
         for xe in (-half, half):
             ax.axvline(xe, color="w", lw=1.0, ls="--")
-        src = "contact faces" if pm.from_faces else "particle σz estimate"
+        src = {"faces": "contact faces", "particles": "estimate from particle σz"}.get(
+            pm.source, "contact faces; bases from particle σz")
         ax.set_title(f"{name} — {src}")
         ax.set_ylabel("y (mm)")
         ax.set_aspect("equal")

@@ -30,15 +30,19 @@ def _spread_pick(order: np.ndarray, pos: np.ndarray, n: int, min_dist: float) ->
 
 
 def select_tracked(snap: Snapshot, geometry: Geometry, half_thickness: float | None = None) -> dict[str, int]:
-    """Six particles labelled A–F: three of highest ε̄pl (B, D, E) and three of lowest (A, C, F).
+    """Particle ids of six particles labelled A–F.
 
     If the snapshot carries meso-scale data, its particles are used in order (A, B, ... F).
-    Otherwise particles are picked in the mid-plane within 1.5 B of the door centre, at least
-    B/3 apart; each triple is labelled from the top down.
+    Otherwise three of highest ε̄pl (B, D, E) and three of lowest (A, C, F) are picked in the
+    mid-plane within 1.5 B of the door centre, at least B/3 apart; each triple labelled top down.
     """
     if snap.meso is not None and snap.meso.particles.size:
         ids = [int(i) for i in snap.meso.particles[:6]]
         return dict(zip(string.ascii_uppercase, ids))
+    return {lab: int(snap.id_of(row)[0]) for lab, row in _pick_rows(snap, geometry, half_thickness).items()}
+
+
+def _pick_rows(snap: Snapshot, geometry: Geometry, half_thickness: float | None) -> dict[str, int]:
     s = particle_spacing(snap.n_particles, geometry)
     ht = half_thickness if half_thickness is not None else 0.75 * s
     region = midplane_mask(snap.x0, geometry, ht) & (np.abs(snap.x0[:, 0] - geometry.x_door) <= 1.5 * geometry.B)

@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .figstyle import STATE_COLOURS, new_figure, styled
-from .grc import GrcMetrics, k0_jaky, terzaghi_rho
+from .grc import GrcMetrics, k0_jaky, stage_two, terzaghi_rho
 from .options import PostOptions
 from .pressure import PressureMap, base_peak
 from .rundir import Geometry
@@ -26,6 +26,7 @@ def plot_grc(Delta: np.ndarray, rho: np.ndarray, metrics: GrcMetrics, geometry: 
     """ρ against Δ with ρmin, ρfinal, λrec and Terzaghi's K = 1 and K = K0 levels."""
     fig = new_figure(6.0, 4.0)
     ax = fig.add_subplot()
+    Delta, rho = stage_two(Delta, rho)
     ax.plot(100 * Delta, rho, color="k", lw=1.2, label=label)
     hb = geometry.H / geometry.B
     K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
@@ -147,6 +148,7 @@ def plot_grc_overlay(curves: list[tuple[str, np.ndarray, np.ndarray]], phi_deg: 
     fig = new_figure(6.0, 4.0)
     ax = fig.add_subplot()
     for (name, d, r), c in zip(curves, STATE_COLOURS * 4):
+        d, r = stage_two(d, r)
         ax.plot(100 * d, r, color=c, lw=1.1, label=name)
     for hb in sorted(set(H_over_B or [])):
         ax.axhline(terzaghi_rho(hb, phi_deg, 1.0), color="0.4", ls="--", lw=0.8)

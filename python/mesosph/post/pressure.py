@@ -26,7 +26,12 @@ class PressureMap:
     x_edges: np.ndarray
     y_edges: np.ndarray
     p: np.ndarray
-    from_faces: bool
+    source: str = "faces"
+    """"faces", "particles" (−σz of the bottom layer) or "faces + particles" (regions without faces)."""
+
+    @property
+    def from_faces(self) -> bool:
+        return self.source == "faces"
 
     @property
     def cell_area(self) -> np.ndarray:
@@ -41,8 +46,9 @@ class PressureMap:
     def profile_x(self) -> tuple[np.ndarray, np.ndarray]:
         """Cell-centre x and the pressure averaged over the width y."""
         xm = 0.5 * (self.x_edges[1:] + self.x_edges[:-1])
-        dy = np.diff(self.y_edges)
-        return xm, (self.p @ dy) / dy.sum()
+        w = np.where(np.isfinite(self.p), np.diff(self.y_edges)[None, :], 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return xm, np.nansum(self.p * w, axis=1) / w.sum(axis=1)
 
 
 def door_force(faces: Faces) -> float:
@@ -85,15 +91,23 @@ def axis_edges(centres: np.ndarray, lo: float, hi: float, h: float) -> np.ndarra
     return np.linspace(lo, hi, max(1, math.ceil((hi - lo) / h - 1e-9)) + 1)
 
 
-def face_edges(faces: Faces, geometry: Geometry, groups, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """x edges per bottom region (left base, door, right base; on the door edges) and y edges."""
-    sel = np.isin(faces.group, groups)
-    c = faces.centers[sel]
+def regions(geometry: Geometry) -> dict[int, tuple[float, float]]:
+    """x range of each bottom face group: left base, door, right base."""
     xl, xr = geometry.x_door - 0.5 * geometry.B, geometry.x_door + 0.5 * geometry.B
-    parts = [axis_edges(c[:, 0], a, b, h) for a, b in ((0.0, xl), (xl, xr), (xr, geometry.box_length))
-             if np.any((c[:, 0] >= a) & (c[:, 0] <= b))]
-    x_edges = np.unique(np.concatenate(parts))
-    return x_edges, axis_edges(c[:, 1], 0.0, geometry.box_width, h)
+    return {FACE_LEFT_BASE: (0.0, xl), FACE_DOOR: (xl, xr), FACE_RIGHT_BASE: (xr, geometry.box_length)}
+
+
+def face_edges(faces: Faces, geometry: Geometry, groups, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """x edges per bottom region (on the door edges; uniform where a region has no faces), y edges."""
+    parts = []
+    for g, (a, b) in regions(geometry).items():
+        sel = faces.group == g
+        if g in groups and sel.any():
+            parts.append(axis_edges(faces.centers[sel, 0], a, b, h))
+        else:
+            parts.append(np.linspace(a, b, max(1, math.ceil((b - a) / h - 1e-9)) + 1))
+    sel = np.isin(faces.group, groups)
+    return np.unique(np.concatenate(parts)), axis_edges(faces.centers[sel, 1], 0.0, geometry.box_width, h)
 
 
 def pressure_map(faces: Faces, geometry: Geometry, groups=BOTTOM_GROUPS, h: float | None = None) -> PressureMap:
@@ -104,26 +118,40 @@ def pressure_map(faces: Faces, geometry: Geometry, groups=BOTTOM_GROUPS, h: floa
     x_edges, y_edges = face_edges(faces, geometry, groups, h or face_size(faces, groups))
     force = _bin_sum(x_edges, y_edges, faces.centers[sel], faces.force_n[sel])
     area = np.outer(np.diff(x_edges), np.diff(y_edges))
-    return PressureMap(x_edges, y_edges, force / area, True)
+    return PressureMap(x_edges, y_edges, force / area, "faces")
 
 
-def pressure_map_from_particles(snap: Snapshot, geometry: Geometry, h: float | None = None) -> PressureMap:
+def pressure_map_from_particles(snap: Snapshot, geometry: Geometry, h: float | None = None,
+                                edges: tuple[np.ndarray, np.ndarray] | None = None) -> PressureMap:
     """Estimate of the bottom pressure: mean −σz of particles within one spacing of the base."""
     s = particle_spacing(snap.n_particles, geometry)
     near = snap.x[:, 2] <= snap.x[:, 2].min() + s
-    x_edges, y_edges = bottom_edges(geometry, h or 2.0 * s)
+    x_edges, y_edges = edges if edges is not None else bottom_edges(geometry, h or 2.0 * s)
     total = _bin_sum(x_edges, y_edges, snap.x[near], snap.sigma_z[near])
     count = _bin_sum(x_edges, y_edges, snap.x[near], np.ones(np.count_nonzero(near)))
     with np.errstate(invalid="ignore", divide="ignore"):
         p = np.where(count > 0, total / count, np.nan)
-    return PressureMap(x_edges, y_edges, p, False)
+    return PressureMap(x_edges, y_edges, p, "particles")
 
 
 def bottom_pressure(snap: Snapshot, geometry: Geometry) -> PressureMap:
-    """Pressure map from the contact faces if the snapshot has them, else from particle stress."""
-    if snap.faces is not None:
-        return pressure_map(snap.faces, geometry)
-    return pressure_map_from_particles(snap, geometry)
+    """Pressure map from the contact faces; regions (door, bases) without faces, or a snapshot
+    without face data, are filled with the particle-stress estimate."""
+    if snap.faces is None or not np.isin(snap.faces.group, BOTTOM_GROUPS).any():
+        return pressure_map_from_particles(snap, geometry)
+    pm = pressure_map(snap.faces, geometry)
+    missing = [g for g in BOTTOM_GROUPS if not np.any(snap.faces.group == g)]
+    if not missing:
+        return pm
+    xe, pe = pressure_map_from_particles(snap, geometry).profile_x()
+    ok = np.isfinite(pe)
+    xm = 0.5 * (pm.x_edges[1:] + pm.x_edges[:-1])
+    p = pm.p.copy()
+    for g in missing:
+        a, b = regions(geometry)[g]
+        rows = (xm > a) & (xm < b)
+        p[rows] = np.interp(xm[rows], xe[ok], pe[ok])[:, None]
+    return PressureMap(pm.x_edges, pm.y_edges, p, "faces + particles")
 
 
 @dataclass(frozen=True)

@@ -100,7 +100,9 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
     pstates = _states(run, {k: res.key[k] for k in (MAX_ARCHING, RECOVERY, FINAL)})
     pmaps = {n: bottom_pressure(s, g) for n, s in pstates.items()}
     if not all(pm.from_faces for pm in pmaps.values()):
-        notes.append("Snapshots lack contact-face data: bottom pressure estimated from the bottom particle layer.")
+        notes.append("Some bottom regions lack contact-face data: their pressure is estimated from −σz "
+                     "of the bottom particle layer.")
+    notes.extend(consistency_notes(run, res))
     save(maps.plot_pressure_maps(pmaps, g), "pressure_maps",
          "Contact pressure on the door and the fixed bases at maximum arching, load recovery and final state.")
     save(plots.plot_base_pressure_x(pmaps, g), "base_pressure_x",
@@ -128,12 +130,30 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
     return entries, notes
 
 
+def consistency_notes(run: Run, res: RunAnalysis, tol: float = 0.05) -> list[str]:
+    """Checks of the solver output: door force of the faces against grc.csv, sign of the forces."""
+    notes = []
+    for name, st in res.states.items():
+        if "rho_faces" not in st:
+            continue
+        k = int(np.argmin(np.abs(run.grc["Delta"] - st["Delta"])))
+        rho_grc = float(run.grc["rho"][k])
+        if st["rho_faces"] < 0:
+            notes.append(f"{name}: negative door force on the faces (compression is positive by contract).")
+        elif abs(st["rho_faces"] - rho_grc) > tol * max(abs(rho_grc), 1e-12):
+            notes.append(f"{name}: door faces give ρ = {st['rho_faces']:.3f}, grc.csv gives "
+                         f"{rho_grc:.3f} at Δ = {st['Delta']:.4g}.")
+    return notes
+
+
 def meso_curves(run: Run, res: RunAnalysis, tracked: dict[str, int]) -> dict:
     """label → state → (φ, σ̃n, σ̃t) at initial, maximum arching, Δ = 10 % and final (if present)."""
-    names = {k: res.key[k] for k in (INITIAL, MAX_ARCHING, DELTA_10, FINAL)}
-    snaps = _states(run, names)
-    if any(s.meso is None for s in snaps.values()):
+    with_meso = run.indices_with("meso_sn")
+    if not with_meso:
         return {}
+    names = {k: run.index_at_Delta(run.snapshot_Deltas[res.key[k]], among=with_meso)
+             for k in (INITIAL, MAX_ARCHING, DELTA_10, FINAL)}
+    snaps = _states(run, names)
     out: dict = {}
     for lab, pid in tracked.items():
         try:

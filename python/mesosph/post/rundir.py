@@ -100,6 +100,26 @@ class Snapshot:
     faces: Faces | None = None
     meso: Meso | None = None
     path: Path | None = None
+    ids: np.ndarray | None = None
+    """Optional particle ids (array ``id``); without it a particle's id is its row."""
+
+    def rows(self, particle_ids) -> np.ndarray:
+        """Row indices of the given particle ids."""
+        pid = np.asarray(particle_ids, dtype=np.int64).reshape(-1)
+        if self.ids is None:
+            return pid
+        order = np.argsort(self.ids)
+        pos = np.searchsorted(self.ids, pid, sorter=order)
+        pos = np.clip(pos, 0, self.ids.size - 1)
+        rows = order[pos]
+        if np.any(self.ids[rows] != pid):
+            raise KeyError(f"particle ids {pid[self.ids[rows] != pid].tolist()} not in {self.path}")
+        return rows
+
+    def id_of(self, rows) -> np.ndarray:
+        """Particle ids of the given rows."""
+        r = np.asarray(rows, dtype=np.int64).reshape(-1)
+        return r if self.ids is None else self.ids[r].astype(np.int64)
 
     @property
     def n_particles(self) -> int:
@@ -163,12 +183,25 @@ class Run:
             self._deltas = np.asarray(vals, dtype=float)
         return self._deltas
 
-    def index_at_Delta(self, Delta: float) -> int:
-        """Index of the snapshot whose Δ is closest to ``Delta``."""
+    def index_at_Delta(self, Delta: float, among: list[int] | None = None) -> int:
+        """Index of the snapshot (optionally among ``among``) whose Δ is closest to ``Delta``."""
         d = self.snapshot_Deltas
         if d.size == 0:
             raise RunFolderError(f"{self.path}: no snapshots/snap_*.npz files")
-        return int(np.argmin(np.abs(d - Delta)))
+        if among is None:
+            return int(np.argmin(np.abs(d - Delta)))
+        if not among:
+            raise RunFolderError(f"{self.path}: no snapshot among the requested ones")
+        return int(among[int(np.argmin(np.abs(d[among] - Delta)))])
+
+    def indices_with(self, key: str) -> list[int]:
+        """Indices of the snapshots that contain array ``key`` (e.g. ``meso_sn``)."""
+        out = []
+        for i, p in enumerate(self.snapshot_paths):
+            with np.load(p) as z:
+                if key in z.files:
+                    out.append(i)
+        return out
 
     def snapshot_at_Delta(self, Delta: float) -> Snapshot:
         return self.snapshot(self.index_at_Delta(Delta))
@@ -284,5 +317,8 @@ def load_snapshot(path: str | Path) -> Snapshot:
             meso = Meso(np.asarray(z["meso_particles"], int), np.asarray(z["meso_phi"], float),
                         np.atleast_2d(np.asarray(z["meso_sn"], float)),
                         np.atleast_2d(np.asarray(z["meso_st"], float)))
+        ids = np.asarray(z["id"], np.int64).reshape(-1) if "id" in z else None
+        if ids is not None and ids.shape != (n,):
+            raise RunFolderError(f"{path}: array 'id' has shape {ids.shape}, expected {(n,)}")
         return Snapshot(x, x0, u, sigma, eps_pl, _scalar(z, "time"), _scalar(z, "delta_mm"),
-                        _scalar(z, "Delta"), faces, meso, path)
+                        _scalar(z, "Delta"), faces, meso, path, ids)
