@@ -63,8 +63,10 @@ def test_summary_gains_hc_and_pattern(reported):
 def test_compare_overlays_and_tabulates(pattern_runs, tmp_path):
     dirs = [pattern_runs[p][0] for p in ("trapezoid", "triangle", "equal")]
     out = compare(dirs, tmp_path / "cmp", FAST)
-    assert out.name == "compare.html" and (tmp_path / "cmp" / "grc_compare.pdf").is_file()
-    assert "data:image/png;base64," in out.read_text(encoding="utf-8")
+    assert out.name == "compare.html"
+    for name in ("grc_compare", "rho_vs_depth"):
+        assert (tmp_path / "cmp" / f"{name}.pdf").is_file() and (tmp_path / "cmp" / f"{name}.png").is_file()
+    assert out.read_text(encoding="utf-8").count("data:image/png;base64,") == 2
     with open(tmp_path / "cmp" / "summary_table.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["pattern"] for r in rows] == ["trapezoid", "triangle", "equal settlement"]

@@ -8,11 +8,13 @@ import html
 import math
 from pathlib import Path
 
+import numpy as np
+
 from .fields import deformation_pattern
 from .figstyle import save_figure
 from .grc import grc_metrics
 from .options import PostOptions
-from .plots import plot_grc_overlay
+from .plots import plot_grc_overlay, plot_rho_vs_depth
 from .rundir import Run, load_run
 
 COLUMNS = ("run", "H_over_B", "rho0", "rho_min", "Delta_at_min", "rho_final", "lambda_rec",
@@ -43,7 +45,7 @@ def _fmt(v) -> str:
 
 
 def compare(run_dirs, out_dir, options: PostOptions = PostOptions()) -> Path:
-    """Write ``grc_compare.(png|pdf)``, ``summary_table.csv`` and ``compare.html`` in ``out_dir``.
+    """Write ``grc_compare`` and ``rho_vs_depth`` (PNG, PDF), ``summary_table.csv`` and ``compare.html``.
 
     Returns the path of ``compare.html``.
     """
@@ -60,20 +62,27 @@ def compare(run_dirs, out_dir, options: PostOptions = PostOptions()) -> Path:
     formats = ("png",) + tuple(f for f in options.formats if f != "png")  # png is embedded
     paths = save_figure(fig, out_dir, "grc_compare", formats, options.figure_dpi)
     rows = [dict(run_row(r, options), run=n) for n, r in zip(names, runs)]
+    depth = plot_rho_vs_depth(*(np.array([r[k] for r in rows], float) for k in ("H_over_B", "rho_min", "rho_final")),
+                              options)
+    depth_paths = save_figure(depth, out_dir, "rho_vs_depth", formats, options.figure_dpi)
     with open(out_dir / "summary_table.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
     head = "".join(f"<th>{c}</th>" for c in COLUMNS)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(r.get(c))}</td>" for c in COLUMNS) + "</tr>" for r in rows)
-    b64 = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
+    imgs = "".join(
+        f'<figure><img alt="{p["png"].stem}" src="data:image/png;base64,'
+        f'{base64.b64encode(p["png"].read_bytes()).decode("ascii")}"><figcaption>{cap}</figcaption></figure>'
+        for p, cap in ((paths, "Ground reaction curves."),
+                       (depth_paths, "ρmin and ρfinal against H/B with Terzaghi's solution.")))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>mesosph compare</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}}
 table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:3px 8px}}img{{max-width:100%}}</style>
 </head><body><h1>Comparison of {len(runs)} trapdoor runs</h1>
 <table><tr>{head}</tr>{body}</table>
-<figure><img alt="grc_compare" src="data:image/png;base64,{b64}"><figcaption>Ground reaction curves.</figcaption></figure>
+{imgs}
 </body></html>
 """
     out = out_dir / "compare.html"

@@ -161,3 +161,25 @@ def plot_grc_overlay(curves: list[tuple[str, np.ndarray, np.ndarray]], phi_deg: 
     ax.set_title("Ground reaction curves")
     ax.legend(loc="upper right")
     return fig
+
+
+@styled
+def plot_rho_vs_depth(H_over_B: np.ndarray, rho_min: np.ndarray, rho_final: np.ndarray,
+                      options: PostOptions = PostOptions()) -> Figure:
+    """ρmin and ρfinal of several runs against H/B, with Terzaghi's K = 1 and K = K0 curves."""
+    fig = new_figure(5.0, 3.8)
+    ax = fig.add_subplot()
+    hb = np.linspace(0.25, max(4.5, float(np.max(H_over_B)) + 0.5), 200)
+    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
+    ax.plot(hb, terzaghi_rho(hb, options.phi_deg, 1.0), "--", color="tab:blue",
+            label=f"Terzaghi (1943), K = 1, φ = {options.phi_deg:g}°")
+    ax.plot(hb, terzaghi_rho(hb, options.phi_deg, K0), ":", color="tab:blue", label=f"Terzaghi, K = K0 = {K0:.2f}")
+    ax.plot(H_over_B, rho_min, "v", color="tab:red", ms=7, label="ρmin (simulation)")
+    ax.plot(H_over_B, rho_final, "s", color="tab:green", ms=6, label="ρfinal (simulation)")
+    ax.set_xlabel("normalized depth H/B (–)")
+    ax.set_ylabel("arching ratio ρ (–)")
+    ax.set_xlim(0.0, hb[-1])
+    ax.set_ylim(0.0, 1.05)
+    ax.set_title("Arching ratio against depth")
+    ax.legend(loc="upper right")
+    return fig
