@@ -71,3 +71,23 @@ def test_particle_ids_map_to_rows(tmp_path):
     assert snap.id_of([2]).tolist() == [20]
     with pytest.raises(KeyError):
         snap.rows([11])
+
+
+def test_tolerates_missing_scalars_and_stage_one_displacement(equal_run, tmp_path):
+    """A solver counting u from t = 0 and writing neither delta_mm nor Delta still gives the
+    stage-II settlement: u is rebased on the last snapshot at Δ = 0, Δ comes from grc.csv time."""
+    d = tmp_path / "run"
+    shutil.copytree(equal_run, d)
+    u_stage1 = np.array([0.0, 0.0, -0.002])  # 2 mm of settlement during the equilibrium stage
+    for p in sorted((d / "snapshots").glob("snap_*.npz")):
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in z.files if k not in ("delta_mm", "Delta", "x0")}
+        arrays["u"] = arrays["u"] + u_stage1
+        arrays["x"] = arrays["x"] + u_stage1
+        np.savez(p, **arrays)
+    run, ref = load_run(d), load_run(equal_run)
+    np.testing.assert_allclose(run.snapshot_Deltas, ref.snapshot_Deltas, atol=1e-9)
+    a, b = run.snapshot(-1), ref.snapshot(-1)
+    np.testing.assert_allclose(a.u, b.u, atol=1e-12)
+    np.testing.assert_allclose(a.x0, b.x0 + u_stage1, atol=1e-12)
+    assert a.delta_mm == pytest.approx(30.0)

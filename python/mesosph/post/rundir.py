@@ -12,7 +12,7 @@ import csv
 import json
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +154,9 @@ class Run:
     meta: dict = field(default_factory=dict)
     cache_size: int = 8
     """Snapshots kept in memory (least recently used dropped first)."""
+    rebase: bool = True
+    """Measure u from the start of stage II even if the solver's u starts at t = 0."""
+    _ref: tuple | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False)
     _deltas: np.ndarray | None = field(default=None, repr=False)
 
@@ -165,10 +168,35 @@ class Run:
         if i in self._cache:
             self._cache[i] = self._cache.pop(i)  # most recently used last
         else:
-            self._cache[i] = load_snapshot(self.snapshot_paths[i])
+            self._cache[i] = self._rebased(i, load_snapshot(self.snapshot_paths[i], self.geometry.B, self.grc))
             while len(self._cache) > self.cache_size:
                 self._cache.pop(next(iter(self._cache)))
         return self._cache[i]
+
+    def reference_index(self) -> int | None:
+        """The start of stage II: the last snapshot with Δ ≤ 0 (None if every snapshot has Δ > 0)."""
+        rest = np.flatnonzero(self.snapshot_Deltas <= 0.0)
+        return int(rest[-1]) if rest.size else None
+
+    def _rebased(self, i: int, snap: Snapshot) -> Snapshot:
+        """Displacements measured from the start of stage II even if the solver counted them from
+        t = 0 (a no-op when the reference snapshot has u = 0, as the contract asks)."""
+        if not self.rebase:
+            return snap
+        if self._ref is None:
+            k = self.reference_index()
+            ref = None if k is None else load_snapshot(self.snapshot_paths[k], self.geometry.B, self.grc)
+            self._ref = (k, ref) if ref is not None and np.any(ref.u != 0.0) else (k, None)
+        k, ref = self._ref
+        if ref is None or i < k:
+            return snap
+        if snap.ids is not None and ref.ids is not None:
+            rows = ref.rows(snap.ids)
+        elif ref.n_particles == snap.n_particles:
+            rows = np.arange(snap.n_particles)
+        else:
+            return snap
+        return replace(snap, u=snap.u - ref.u[rows], x0=ref.x[rows])
 
     @property
     def snapshot_Deltas(self) -> np.ndarray:
@@ -177,9 +205,7 @@ class Run:
             vals = []
             for p in self.snapshot_paths:
                 with np.load(p) as z:
-                    if "Delta" not in z:
-                        raise RunFolderError(f"{p}: missing array 'Delta'")
-                    vals.append(float(z["Delta"]))
+                    vals.append(door_state(z, p, self.geometry.B, self.grc)[1])
             self._deltas = np.asarray(vals, dtype=float)
         return self._deltas
 
@@ -292,22 +318,50 @@ def _scalar(z, key: str) -> float:
     return float(np.asarray(z[key]).reshape(-1)[0])
 
 
-def load_snapshot(path: str | Path) -> Snapshot:
-    """Read one ``snap_*.npz``; checks the required arrays and their shapes."""
+def door_state(z, path: Path, B: float | None = None, grc: dict | None = None) -> tuple[float, float]:
+    """(delta_mm, Delta) of a snapshot: from its scalars, one from the other with B, or, if both
+    are missing, interpolated in time from grc.csv."""
+    has_mm, has_D = "delta_mm" in z, "Delta" in z
+    if has_mm and has_D:
+        return _scalar(z, "delta_mm"), _scalar(z, "Delta")
+    if B is not None and has_mm:
+        mm = _scalar(z, "delta_mm")
+        return mm, mm * 1e-3 / B
+    if B is not None and has_D:
+        D = _scalar(z, "Delta")
+        return D * B * 1e3, D
+    if B is not None and grc is not None and "time" in z and "time" in grc and "Delta" in grc:
+        t, D = np.asarray(grc["time"]), np.asarray(grc["Delta"])
+        ok = np.isfinite(t) & np.isfinite(D)
+        if ok.any():
+            Di = float(np.interp(_scalar(z, "time"), t[ok], D[ok]))
+            return Di * B * 1e3, Di
+    raise RunFolderError(f"{path}: missing scalars 'delta_mm' and 'Delta' (and no grc.csv time to recover them)")
+
+
+def load_snapshot(path: str | Path, B: float | None = None, grc: dict | None = None) -> Snapshot:
+    """Read one ``snap_*.npz``; checks the required arrays and their shapes.
+
+    Tolerated: ``x0`` missing (taken as x − u); ``delta_mm`` or ``Delta`` missing (see
+    :func:`door_state`, which needs the door width ``B`` and for the last resort ``grc``).
+    """
     path = Path(path)
     if not path.is_file():
         raise RunFolderError(f"{path}: snapshot file not found")
     with np.load(path, allow_pickle=False) as z:
-        missing = [k for k in SNAPSHOT_KEYS if k not in z]
+        required = [k for k in SNAPSHOT_KEYS if k not in ("x0", "delta_mm", "Delta")]
+        missing = [k for k in required if k not in z]
         if missing:
             raise RunFolderError(f"{path}: missing arrays {missing} (have {sorted(z.files)})")
-        x, x0, u = (np.asarray(z[k], dtype=float) for k in ("x", "x0", "u"))
+        x, u = np.asarray(z["x"], float), np.asarray(z["u"], float)
+        x0 = np.asarray(z["x0"], float) if "x0" in z else x - u
         sigma, eps_pl = np.asarray(z["sigma"], float), np.asarray(z["eps_pl"], float).reshape(-1)
         n = x.shape[0]
         for name, arr, shape in (("x", x, (n, 3)), ("x0", x0, (n, 3)), ("u", u, (n, 3)),
                                  ("sigma", sigma, (n, 6)), ("eps_pl", eps_pl, (n,))):
             if arr.shape != shape:
                 raise RunFolderError(f"{path}: array '{name}' has shape {arr.shape}, expected {shape}")
+        delta_mm, Delta = door_state(z, path, B, grc)
         faces = None
         if all(k in z for k in FACE_KEYS):
             faces = Faces(np.asarray(z["face_centers"], float), np.asarray(z["face_area"], float),
@@ -320,5 +374,4 @@ def load_snapshot(path: str | Path) -> Snapshot:
         ids = np.asarray(z["id"], np.int64).reshape(-1) if "id" in z else None
         if ids is not None and ids.shape != (n,):
             raise RunFolderError(f"{path}: array 'id' has shape {ids.shape}, expected {(n,)}")
-        return Snapshot(x, x0, u, sigma, eps_pl, _scalar(z, "time"), _scalar(z, "delta_mm"),
-                        _scalar(z, "Delta"), faces, meso, path, ids)
+        return Snapshot(x, x0, u, sigma, eps_pl, _scalar(z, "time"), delta_mm, Delta, faces, meso, path, ids)
