@@ -56,3 +56,15 @@ def test_automatic_selection_without_meso(equal_run):
     low = [eps[tracked[k]] for k in "ACF"]
     assert min(high) > 0.9 * eps.max() and max(low) == 0.0
     assert plastic_fraction(eps, 1e-3) == pytest.approx(np.mean(eps > 1e-3))
+
+
+def test_gauss_nodes_descending_are_sorted_and_poles_closed():
+    from mesosph.post.rundir import Meso
+
+    phi = np.arccos(np.array([0.34, 0.86]))  # hemisphere nodes in μ = cos φ: φ descending
+    meso = Meso(np.array([7]), phi, np.array([[2.0, 1.0]]), np.array([[5.0, 6.0]]))
+    p, sn, st = particle_curves(meso, 7)
+    assert np.all(np.diff(p) > 0) and p.size == 4
+    np.testing.assert_allclose(sn, [1.0, 2.0, 2.0, 1.0])  # sorted by φ, then mirrored
+    X, Y, Z = surface_of_revolution(p, sn, n_theta=5)
+    assert Z[0, 0] == pytest.approx(1.0) and Z[-1, 0] == pytest.approx(-1.0)  # poles closed

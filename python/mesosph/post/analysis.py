@@ -53,6 +53,7 @@ def state_numbers(run: Run, index: int, options: PostOptions) -> dict:
     pk = base_peak(pm, g)
     sp = stress_profiles(snap, g, options)
     z_min, s_min = local_minimum_I(sp)
+    moving = snap.delta_z > 0.0  # at rest the base pressure is flat: no peak to locate
     out = {
         "snapshot": snap.path.name if snap.path else index,
         "Delta": snap.Delta,
@@ -61,8 +62,8 @@ def state_numbers(run: Run, index: int, options: PostOptions) -> dict:
         "active_height_over_B": pr.active_height / g.B,
         "surface_settlement_ratio": pr.surface_ratio,
         "zone_fractions": pr.fractions,
-        "base_peak_offset_B": pk.offset_B,
-        "base_peak_kPa": 0.5e-3 * (pk.p_left + pk.p_right),
+        "base_peak_offset_B": pk.offset_B if moving else math.nan,
+        "base_peak_kPa": 0.5e-3 * (pk.p_left + pk.p_right) if moving else math.nan,
         "sigma_z_min_I_kPa": s_min / 1e3,
         "sigma_z_min_I_height_over_B": z_min / g.B,
         "max_eps_pl": float(np.max(snap.eps_pl)) if snap.n_particles else math.nan,

@@ -169,8 +169,8 @@ def plot_meso_polar(curves: dict[str, dict[str, tuple]], quantity: str = "sn") -
         ax.set_theta_direction(-1)
         for (state, c3), col in zip(curves[lab].items(), STATE_COLOURS):
             phi, vals = c3[0], np.abs(c3[k]) / 1e3
-            ax.plot(np.concatenate([phi, 2 * math.pi - phi[::-1]]), np.concatenate([vals, vals[::-1]]),
-                    color=col, lw=1.1, label=state)
+            ang = np.concatenate([phi, 2 * math.pi - phi[::-1], phi[:1]])
+            ax.plot(ang, np.concatenate([vals, vals[::-1], vals[:1]]), color=col, lw=1.1, label=state)
         ax.set_title(f"particle {lab}", pad=10)
         ax.tick_params(labelsize=6)
     for ax in axes[len(labels):]:

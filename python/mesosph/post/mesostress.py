@@ -40,8 +40,9 @@ def particle_curves(meso: Meso, particle: int) -> tuple[np.ndarray, np.ndarray, 
     if rows.size == 0:
         raise KeyError(f"particle {particle} is not among the meso-tracked particles {meso.particles.tolist()}")
     r = int(rows[0])
-    phi, sn = full_range(meso.phi, meso.sn[r])
-    _, st = full_range(meso.phi, meso.st[r])
+    order = np.argsort(meso.phi)  # e.g. Gauss–Legendre nodes in μ = cos φ come in descending φ
+    phi, sn = full_range(meso.phi[order], meso.sn[r][order])
+    _, st = full_range(meso.phi[order], meso.st[r][order])
     return phi, sn[0], st[0]
 
 
@@ -52,8 +53,14 @@ def anisotropy(values: np.ndarray) -> np.ndarray:
 
 
 def surface_of_revolution(phi: np.ndarray, radius: np.ndarray, n_theta: int = 37):
-    """X, Y, Z of the surface r(φ)·n(θ, φ), n = (sinφ cosθ, sinφ sinθ, cosφ), θ ∈ [0, 2π]."""
+    """X, Y, Z of the surface |r(φ)|·n(θ, φ), n = (sinφ cosθ, sinφ sinθ, cosφ), θ ∈ [0, 2π];
+    φ is extended to the poles with the end values if the nodes stop short of them."""
+    phi, radius = np.asarray(phi, float), np.abs(np.asarray(radius, float))
+    if phi[0] > 0.0:  # close the poles when the nodes stop short of them (Gauss points)
+        phi, radius = np.concatenate([[0.0], phi]), np.concatenate([radius[:1], radius])
+    if phi[-1] < math.pi:
+        phi, radius = np.concatenate([phi, [math.pi]]), np.concatenate([radius, radius[-1:]])
     theta = np.linspace(0.0, 2.0 * math.pi, n_theta)
-    P, T = np.meshgrid(np.asarray(phi, float), theta, indexing="ij")
-    R = np.abs(np.asarray(radius, float))[:, None] * np.ones_like(T)
+    P, T = np.meshgrid(phi, theta, indexing="ij")
+    R = radius[:, None] * np.ones_like(T)
     return R * np.sin(P) * np.cos(T), R * np.sin(P) * np.sin(T), R * np.cos(P)
