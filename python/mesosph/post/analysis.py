@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fields import deformation_pattern, esp_history
+from .fields import deformation_pattern, equal_settlement
 from .grc import GrcMetrics, grc_metrics, k0_jaky, terzaghi_rho
 from .options import PostOptions
 from .pressure import base_peak, bottom_pressure, door_force
@@ -74,14 +74,20 @@ def state_numbers(run: Run, index: int, options: PostOptions) -> dict:
     return out
 
 
-def base_peak_history(run: Run) -> tuple[np.ndarray, np.ndarray]:
-    """Δ and the distance of the peak base pressure from the door edge (in B) of every snapshot."""
-    d, off = [], []
+def histories(run: Run, options: PostOptions = PostOptions()) -> dict[str, np.ndarray]:
+    """One pass over all snapshots: Hc/B (moving door only) and the base-peak offset of each."""
+    esp_d, esp_h, pk_d, pk_off = [], [], [], []
+    g = run.geometry
     for i in range(len(run.snapshot_paths)):
         snap = run.snapshot(i)
-        d.append(snap.Delta)
-        off.append(base_peak(bottom_pressure(snap, run.geometry), run.geometry).offset_B)
-    return np.asarray(d), np.asarray(off)
+        if snap.delta_z <= 0.0:
+            continue
+        esp_d.append(snap.Delta)
+        esp_h.append(equal_settlement(snap, g, options).Hc / g.B)
+        pk_d.append(snap.Delta)
+        pk_off.append(base_peak(bottom_pressure(snap, g), g).offset_B)
+    return {k: np.asarray(v, float) for k, v in
+            (("esp_Delta", esp_d), ("esp_Hc_over_B", esp_h), ("peak_Delta", pk_d), ("peak_offset_B", pk_off))}
 
 
 def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> RunAnalysis:
@@ -92,8 +98,8 @@ def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> 
     res = RunAnalysis(metrics, key, maps)
     for name, i in {**key, **maps}.items():
         res.states[name] = state_numbers(run, i, options)
-    res.esp_Delta, res.esp_Hc_over_B = esp_history(run, options)
-    res.peak_Delta, res.peak_offset_B = base_peak_history(run)
+    for k, v in histories(run, options).items():
+        setattr(res, k, v)
     hb = run.geometry.H / run.geometry.B
     K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
     res.terzaghi = {"phi_deg": options.phi_deg, "K0": K0,

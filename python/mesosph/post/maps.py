@@ -34,9 +34,7 @@ def _scatter(ax, snap: Snapshot, geometry: Geometry, mask: np.ndarray, values, *
     """Particles of the mid-plane at their current position, x − xc and z in mm."""
     x = 1e3 * (snap.x[mask, 0] - geometry.x_door)
     z = 1e3 * (snap.x[mask, 2] - geometry.z_base)
-    n = max(int(mask.sum()), 1)
-    size = float(np.clip(3.5e4 / n, 0.5, 20.0))
-    sc = ax.scatter(x, z, c=values[mask], s=size, marker="s", linewidths=0, rasterized=True, **kw)
+    sc = ax.scatter(x, z, c=values[mask], s=4.0, marker="s", linewidths=0, rasterized=True, **kw)
     half, dz = 0.5e3 * geometry.B, -1e3 * snap.delta_z
     ax.plot([-half, half], [dz, dz], color="k", lw=3, solid_capstyle="butt")
     ax.set_aspect("equal")
@@ -46,6 +44,26 @@ def _scatter(ax, snap: Snapshot, geometry: Geometry, mask: np.ndarray, values, *
     return sc
 
 
+def _marker_area(ax, snap: Snapshot, geometry: Geometry) -> float:
+    """Square marker area (pt²) one particle spacing wide on the axes as currently placed."""
+    pos = ax.get_position()
+    w_in, h_in = ax.figure.get_size_inches()
+    x0, x1 = ax.get_xlim()
+    z0, z1 = ax.get_ylim()
+    pts_per_mm = min(pos.width * w_in * 72 / (x1 - x0), pos.height * h_in * 72 / (z1 - z0))
+    side = 1.05e3 * particle_spacing(snap.n_particles, geometry) * pts_per_mm
+    return float(np.clip(side, 0.7, 12.0) ** 2)
+
+
+def _fit_markers(fig, panels) -> None:
+    """After the layout is settled, size the square markers of (axes, scatter, snapshot, geometry)."""
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)
+    for ax, sc, snap, geometry in panels:
+        sc.set_sizes([_marker_area(ax, snap, geometry)])
+
+
 @styled
 def plot_deformation(states: dict[str, Snapshot], geometry: Geometry, options: PostOptions = PostOptions()) -> Figure:
     """Uz/δz (top row) and the active/disturbed/undisturbed zones (bottom row) at each state."""
@@ -53,6 +71,7 @@ def plot_deformation(states: dict[str, Snapshot], geometry: Geometry, options: P
     aspect = geometry.H / geometry.box_length
     fig = new_figure(3.0 * n + 1.0, 2 * 3.0 * aspect + 1.3)
     axes = np.atleast_2d(fig.subplots(2, n, sharex=True, sharey=True, squeeze=False))
+    panels = []
     for j, (name, snap) in enumerate(states.items()):
         m = _midplane(snap, geometry, options)
         un = normalized_settlement(snap)
@@ -61,6 +80,7 @@ def plot_deformation(states: dict[str, Snapshot], geometry: Geometry, options: P
         zones = classify_zones(un, options.active_threshold, options.undisturbed_threshold).astype(float)
         sz = _scatter(axes[1, j], snap, geometry, m, zones, cmap=ZONE_COLOURS,
                       norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3))
+        panels += [(axes[0, j], sc, snap, geometry), (axes[1, j], sz, snap, geometry)]
     for i in range(2):
         axes[i, 0].set_ylabel("z (mm)")
     for ax in axes[-1]:
@@ -70,6 +90,7 @@ def plot_deformation(states: dict[str, Snapshot], geometry: Geometry, options: P
     cb.ax.set_yticklabels([
         f"{ZONE_NAMES[0]} (≤ {options.undisturbed_threshold:g})", ZONE_NAMES[1],
         f"{ZONE_NAMES[2]} (≥ {options.active_threshold:g})"])
+    _fit_markers(fig, panels)
     return fig
 
 
@@ -81,6 +102,7 @@ def plot_sigma_z(states: dict[str, Snapshot], geometry: Geometry, options: PostO
     fig = new_figure(3.0 * n + 1.0, 2 * 3.0 * aspect + 1.3)
     axes = np.atleast_2d(fig.subplots(2, n, sharex=True, sharey=True, squeeze=False))
     vmax = max(float(np.nanpercentile(s.sigma_z, 99.5)) for s in states.values()) / 1e3
+    panels = []
     for j, (name, snap) in enumerate(states.items()):
         m = _midplane(snap, geometry, options)
         sc = _scatter(axes[0, j], snap, geometry, m, snap.sigma_z / 1e3, cmap="viridis", vmin=0.0, vmax=vmax)
@@ -89,12 +111,14 @@ def plot_sigma_z(states: dict[str, Snapshot], geometry: Geometry, options: PostO
             ratio = snap.sigma_z / overburden(snap.x0[:, 2] - geometry.z_base, geometry)
         sr = _scatter(axes[1, j], snap, geometry, m, np.clip(ratio, 0.0, 3.0), cmap="RdBu_r",
                       norm=TwoSlopeNorm(vcenter=1.0, vmin=0.0, vmax=3.0))
+        panels += [(axes[0, j], sc, snap, geometry), (axes[1, j], sr, snap, geometry)]
     for i in range(2):
         axes[i, 0].set_ylabel("z (mm)")
     for ax in axes[-1]:
         ax.set_xlabel("x − xc (mm)")
     fig.colorbar(sc, ax=axes[0, :], label="σz (kPa, compression +)", shrink=0.9)
     fig.colorbar(sr, ax=axes[1, :], label="σz / γ(H − z0) (–)", shrink=0.9)
+    _fit_markers(fig, panels)
     return fig
 
 
@@ -107,9 +131,11 @@ def plot_plastic(states: dict[str, Snapshot], geometry: Geometry, tracked: dict[
     fig = new_figure(3.0 * n + 1.0, 3.0 * aspect + 1.0)
     axes = np.atleast_1d(fig.subplots(1, n, sharey=True, squeeze=False)[0])
     vmax = max(float(np.nanpercentile(s.eps_pl, 99.5)) for s in states.values()) or 1.0
+    panels = []
     for ax, (name, snap) in zip(axes, states.items()):
         m = _midplane(snap, geometry, options)
         sc = _scatter(ax, snap, geometry, m, snap.eps_pl, cmap="magma_r", vmin=0.0, vmax=vmax)
+        panels.append((ax, sc, snap, geometry))
         for lab, pid in tracked.items():
             i = int(snap.rows([pid])[0])
             xp, zp = 1e3 * (snap.x[i, 0] - geometry.x_door), 1e3 * (snap.x[i, 2] - geometry.z_base)
@@ -120,6 +146,7 @@ def plot_plastic(states: dict[str, Snapshot], geometry: Geometry, tracked: dict[
         ax.set_xlabel("x − xc (mm)")
     axes[0].set_ylabel("z (mm)")
     fig.colorbar(sc, ax=list(axes), label="equivalent plastic strain ε̄pl (–)", shrink=0.9)
+    _fit_markers(fig, panels)
     return fig
 
 
