@@ -73,3 +73,14 @@ def test_compare_overlays_and_tabulates(pattern_runs, tmp_path):
     assert [float(r["H_over_B"]) for r in rows] == [1.0, 2.0, 4.0]
     assert all(float(r["lambda_rec"]) == pytest.approx(1.5) for r in rows)
     assert math.isclose(float(rows[2]["Hc_over_B"]), 2.5 * (1 - 1.5e-3 / 0.2), abs_tol=0.05)
+
+
+def test_module_entry_point(pattern_runs, tmp_path, capsys):
+    from mesosph.post.__main__ import main
+
+    run_dir = tmp_path / "run"
+    shutil.copytree(pattern_runs["triangle"][0], run_dir)
+    assert main(["compare", str(run_dir), "--out", str(tmp_path / "c"), "--dpi", "30"]) == 0
+    assert capsys.readouterr().out.strip().endswith("compare.html")
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert "pattern" not in s  # compare does not touch the run folders
