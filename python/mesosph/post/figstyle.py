@@ -1,4 +1,5 @@
-"""Figure creation and saving without pyplot (no global figure state; Agg rendering)."""
+"""Figure creation and saving without pyplot: no global figure registry, no backend switch;
+figures are drawn by Agg (PNG) and the PDF backend."""
 
 from __future__ import annotations
 
@@ -6,12 +7,9 @@ from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg", force=False)
-
-from matplotlib import rc_context  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from matplotlib import rc_context
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 STYLE = {
     "font.size": 9,
@@ -48,7 +46,9 @@ def styled(func):
 def new_figure(width_in: float = 6.0, height_in: float = 4.0, layout: str | None = "constrained") -> Figure:
     """A figure outside pyplot; ``layout=None`` for grids of polar / 3D axes (faster to save)."""
     with style():
-        return Figure(figsize=(width_in, height_in), layout=layout)
+        fig = Figure(figsize=(width_in, height_in), layout=layout)
+    FigureCanvasAgg(fig)  # Agg rendering, no pyplot and no global backend switch
+    return fig
 
 
 def save_figure(fig: Figure, out_dir: Path, name: str, formats=("png", "pdf"), dpi: int = 150) -> dict[str, Path]:

@@ -119,10 +119,21 @@ def plot_stress_profiles(states: dict[str, StressProfiles], geometry: Geometry) 
 
 
 @styled
-def plot_base_pressure_x(states: dict[str, PressureMap], geometry: Geometry) -> Figure:
-    """Width-averaged bottom pressure against x, the door shaded and the base peaks marked."""
-    fig = new_figure(8.5, 3.8)
-    ax = fig.add_subplot()
+def plot_base_pressure_x(states: dict[str, PressureMap], geometry: Geometry,
+                         history: tuple[np.ndarray, np.ndarray] | None = None) -> Figure:
+    """Width-averaged bottom pressure against x, the door shaded and the base peaks marked;
+    with ``history`` = (Δ, offset/B) a second panel shows the peak location against Δ."""
+    fig = new_figure(7.0 if history is None else 9.5, 4.6)
+    if history is None:
+        ax = fig.add_subplot()
+    else:
+        ax, axh = fig.subplots(1, 2, width_ratios=[2.6, 1.0])
+        d, off = history
+        axh.plot(100 * np.asarray(d), off, "o-", color="k", ms=4)
+        axh.set_xlabel("normalized door displacement Δ (%)")
+        axh.set_ylabel("peak distance from the door edge (B)")
+        axh.set_ylim(bottom=0.0)
+        axh.set_title("Peak base pressure")
     ax.axvspan(-0.5, 0.5, color="0.85", label="trapdoor")
     ax.axhline(geometry.overburden / 1e3, color="k", ls=":", lw=1.0, label="γH")
     for (name, pm), c in zip(states.items(), STATE_COLOURS):
@@ -137,7 +148,7 @@ def plot_base_pressure_x(states: dict[str, PressureMap], geometry: Geometry) -> 
     ax.set_ylabel("bottom pressure (kPa, width average)")
     ax.set_ylim(bottom=0.0)
     ax.set_title("Pressure on the bottom along x")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=4)
     return fig
 
 

@@ -105,8 +105,10 @@ def build_figures(run: Run, res: RunAnalysis, out_dir: Path, options: PostOption
     notes.extend(consistency_notes(run, res))
     save(maps.plot_pressure_maps(pmaps, g), "pressure_maps",
          "Contact pressure on the door and the fixed bases at maximum arching, load recovery and final state.")
-    save(plots.plot_base_pressure_x(pmaps, g), "base_pressure_x",
-         "Width-averaged bottom pressure against x and the location of the peak base pressure.")
+    history = (res.peak_Delta, res.peak_offset_B) if res.peak_Delta.size else None
+    save(plots.plot_base_pressure_x(pmaps, g, history), "base_pressure_x",
+         "Width-averaged bottom pressure against x and the location of the peak base pressure "
+         "(distance from the door edge) against Δ.")
     sstates = _states(run, {INITIAL: res.key[INITIAL], **res.maps})
     save(maps.plot_sigma_z(sstates, g, options), "sigma_z_maps",
          "Vertical stress σz in the mid-plane, and its ratio to the overburden γ(H − z0).")
