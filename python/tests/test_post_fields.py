@@ -93,3 +93,20 @@ def test_pattern_classification(pattern_runs, pattern, expected):
 def test_initial_state_is_undetermined(pattern_runs):
     run = load_run(pattern_runs["equal"][0])
     assert deformation_pattern(run.snapshot(0), run.geometry).pattern == "undetermined"
+
+
+def test_esp_smoothing_removes_a_noise_spike(equal_run):
+    import dataclasses
+
+    run = load_run(equal_run)
+    snap = run.snapshot_at_Delta(0.03)
+    g = run.geometry
+    # one particle layer near the surface settles 1 mm more over the door: a spike in ΔU/S
+    u = snap.u.copy()
+    layer = (np.abs(snap.x0[:, 2] - 0.5325) < 1e-6) & (np.abs(snap.x0[:, 0] - g.x_door) < 0.01)
+    u[layer, 2] -= 1e-3
+    noisy = dataclasses.replace(snap, u=u)
+    # ΔU/S = 1 mm / 225 mm at z = 0.5325 m: the ESP can only start above the spike
+    assert 0.5325 < equal_settlement(noisy, g).Hc < 0.5475
+    hc = equal_settlement(noisy, g, PostOptions(esp_smooth=5)).Hc  # spike spread to 0.89/1000
+    assert hc == pytest.approx(synthetic_Hc(0.03, SyntheticCase()), abs=0.03)

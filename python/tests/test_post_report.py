@@ -3,6 +3,7 @@ compare overlays several runs."""
 
 import base64
 import csv
+import dataclasses
 import json
 import math
 import re
@@ -84,3 +85,22 @@ def test_module_entry_point(pattern_runs, tmp_path, capsys):
     assert capsys.readouterr().out.strip().endswith("compare.html")
     s = json.loads((run_dir / "summary.json").read_text())
     assert "pattern" not in s  # compare does not touch the run folders
+
+
+def test_report_without_faces_or_meso(tmp_path):
+    """A bare solver output (no contact faces, no meso arrays) still gives every other figure."""
+    import numpy as np
+
+    from mesosph.post.synthetic import write_synthetic_run
+
+    case = SyntheticCase(pattern="triangle", H_over_B=2.0, spacing=0.025, snapshot_Deltas=(0.0, 0.03, 0.2))
+    run_dir = write_synthetic_run(tmp_path / "bare", case)
+    for p in sorted((run_dir / "snapshots").glob("snap_*.npz")):
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in z.files if not k.startswith(("face_", "meso_"))}
+        np.savez(p, **arrays)
+    page = make_report(run_dir, dataclasses.replace(FAST, formats=("png",), figure_dpi=30)).read_text(encoding="utf-8")
+    names = re.findall(r'<figure id="([a-z_]+)">', page)
+    assert names == [f for f in FIGURES if not f.startswith("meso")]
+    assert "no meso-scale arrays" in page and "estimated from −σz" in page
+    assert json.loads((run_dir / "summary.json").read_text())["pattern"] == "triangle"

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .grc import running_mean
 from .options import PostOptions
 from .rundir import Geometry, Run, Snapshot
 from .sampling import Profile, binned_profile, column_mask, height_edges, particle_spacing
@@ -123,7 +124,7 @@ def equal_settlement(snap: Snapshot, geometry: Geometry, options: PostOptions = 
     p1, p2 = settlement_profiles(snap, geometry, options)
     S = options.profile_offset_B * geometry.B
     z = 0.5 * (p1.z + p2.z) - geometry.z_base
-    dist = np.abs(p1.value - p2.value) / S
+    dist = running_mean(np.abs(p1.value - p2.value) / S, options.esp_smooth)
     return EspResult(critical_height(z, dist, options.distortion_limit), z, dist, p1.value, p2.value)
 
 

@@ -24,6 +24,8 @@ class PostOptions:
     """Half thickness of the mid-plane slab (|y − W/2|), in B (None: 0.75 spacing)."""
     distortion_limit: float = 1.0e-3
     """Angular distortion ΔU/S below which settlement counts as equal (seed Eq. 18)."""
+    esp_smooth: int = 1
+    """Running mean (in height bins) of ΔU/S before locating Hc; > 1 for noisy particle data."""
     phi_deg: float = 30.0
     """Macroscopic friction angle for the Terzaghi reference curves."""
     K0: float | None = None
