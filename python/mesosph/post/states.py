@@ -13,12 +13,14 @@ INITIAL, MAX_ARCHING, RECOVERY, DELTA_10, FINAL = (
 
 
 def key_states(run: Run, metrics: GrcMetrics, options: PostOptions = PostOptions()) -> dict[str, int]:
-    """Snapshot index of each characteristic state (the snapshot nearest its Δ)."""
+    """Snapshot index of each characteristic state (the snapshot nearest its Δ; initial = the
+    start of stage II, i.e. the last snapshot with Δ ≤ 0, else the first)."""
     rec = options.recovery_Delta
     if rec is None:
         rec = 0.5 * (metrics.Delta_at_min + metrics.Delta_final)
     n = len(run.snapshot_paths)
-    out = {INITIAL: 0, MAX_ARCHING: run.index_at_Delta(metrics.Delta_at_min),
+    start = run.reference_index()
+    out = {INITIAL: 0 if start is None else start, MAX_ARCHING: run.index_at_Delta(metrics.Delta_at_min),
            RECOVERY: run.index_at_Delta(rec), DELTA_10: run.index_at_Delta(options.meso_Delta),
            FINAL: n - 1}
     return out
