@@ -1,12 +1,14 @@
 """Shared set-up of the post-processing tests: import path and synthetic run folders.
 
 ``mesosph.post`` is taken from this checkout even when another checkout of ``mesosph`` is the one
-installed (editable installs of several worktrees), so the tests always check the code next to them.
+installed (editable installs of several worktrees), so the tests always check the code next to them;
+and it is importable when the Rust extension is not built (it needs only numpy and matplotlib).
 """
 
 from __future__ import annotations
 
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -15,12 +17,15 @@ PYTHON_DIR = Path(__file__).resolve().parents[1]
 
 
 def _use_local_post() -> None:
+    local = str(PYTHON_DIR / "mesosph")
     try:
         import mesosph
     except ImportError:
-        sys.path.insert(0, str(PYTHON_DIR))
-        import mesosph
-    local = str(PYTHON_DIR / "mesosph")
+        # the package (or its Rust extension) is not built: mesosph.post needs neither, so
+        # stand in a bare package for it
+        mesosph = types.ModuleType("mesosph")
+        mesosph.__path__ = [local]
+        sys.modules["mesosph"] = mesosph
     if local not in list(mesosph.__path__):
         mesosph.__path__.insert(0, local)
 
