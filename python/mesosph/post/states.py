@@ -36,6 +36,11 @@ def map_states(run: Run, metrics: GrcMetrics, options: PostOptions = PostOptions
 
 def label(name: str, Delta: float) -> str:
     """A state name with its Δ, for figure titles."""
-    if math.isfinite(Delta) and not name.startswith("Δ"):
-        return f"{name} (Δ = {100 * Delta:.3g} %)"
-    return name
+    if not math.isfinite(Delta):
+        return name
+    actual = f"Δ = {100 * Delta:.3g} %"
+    if name == actual:
+        return name
+    if name.startswith("Δ"):
+        return f"{name} (nearest snapshot: {actual})"
+    return f"{name} ({actual})"
