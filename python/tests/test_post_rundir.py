@@ -91,3 +91,20 @@ def test_tolerates_missing_scalars_and_stage_one_displacement(equal_run, tmp_pat
     np.testing.assert_allclose(a.u, b.u, atol=1e-12)
     np.testing.assert_allclose(a.x0, b.x0 + u_stage1, atol=1e-12)
     assert a.delta_mm == pytest.approx(30.0)
+
+
+def test_grc_from_series_when_grc_csv_is_absent(equal_run, tmp_path):
+    d = tmp_path / "run"
+    shutil.copytree(equal_run, d)
+    lines = (d / "grc.csv").read_text().splitlines()
+    (d / "grc.csv").unlink()
+    # a series file with a text column (stage) and the GRC as door force only
+    rows = ["time,stage,delta_mm,door_force_N"] + [
+        ",".join([r.split(",")[0], "loading", r.split(",")[1], r.split(",")[4]]) for r in lines[1:]]
+    (d / "series" / "main.csv").write_text("\n".join(rows) + "\n")
+    run, ref = load_run(d), load_run(equal_run)
+    np.testing.assert_allclose(run.grc["rho"], ref.grc["rho"], rtol=1e-9)
+    np.testing.assert_allclose(run.grc["Delta"], ref.grc["Delta"], rtol=1e-9, atol=1e-12)
+    shutil.rmtree(d / "series")
+    with pytest.raises(RunFolderError, match="grc.csv"):
+        load_run(d)

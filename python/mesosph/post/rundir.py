@@ -296,6 +296,19 @@ def _case(run_dir: Path) -> dict:
     return {}
 
 
+def _grc_path(run_dir: Path) -> Path:
+    """``grc.csv``, else the first ``series/*.csv`` whose header has the GRC columns."""
+    path = run_dir / "grc.csv"
+    if path.is_file():
+        return path
+    for cand in sorted((run_dir / "series").glob("*.csv")):
+        with open(cand, newline="") as f:
+            header = {h.strip() for h in next(csv.reader(f), [])}
+        if ({"Delta", "delta_mm"} & header) and ({"rho", "door_force_N"} & header):
+            return cand
+    return path  # read_grc names the missing file
+
+
 def load_run(run_dir: str | Path) -> Run:
     """Load a run folder's summary, geometry, GRC and snapshot list."""
     run_dir = Path(run_dir)
@@ -309,7 +322,7 @@ def load_run(run_dir: str | Path) -> Run:
     geometry = _geometry(summary, case, summary_path)
     meta_path = run_dir / "meta.json"
     meta = _read_json(meta_path) if meta_path.is_file() else {}
-    grc = read_grc(run_dir / "grc.csv", geometry)
+    grc = read_grc(_grc_path(run_dir), geometry)
     snaps = sorted((run_dir / "snapshots").glob("snap_*.npz"))
     return Run(run_dir, summary, geometry, grc, snaps, case, meta)
 
