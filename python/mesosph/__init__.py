@@ -6,14 +6,33 @@ Public API (a few stable nouns):
 * :func:`run_case`, :func:`resume`, :class:`RunFailed` — run a case into a run folder
 * :func:`preset` — built-in cases
 * :class:`Simulation` — the Rust world (``mesosph._core``), for custom drivers
+
+Imports are lazy, so ``mesosph.post`` (numpy + matplotlib only) works without the compiled
+extension, e.g. to report on run folders copied from a cluster.
 """
 
 __version__ = "0.1.0"
 
-from ._core import InstabilityError, Simulation  # noqa: E402
-from .config import Case, CaseError, load_case, parse_case  # noqa: E402
-from .presets import preset  # noqa: E402
-from .runner import RunFailed, resume, run_case  # noqa: E402
+_LAZY = {
+    "Simulation": ("._core", "Simulation"),
+    "InstabilityError": ("._core", "InstabilityError"),
+    "Case": (".config", "Case"),
+    "CaseError": (".config", "CaseError"),
+    "load_case": (".config", "load_case"),
+    "parse_case": (".config", "parse_case"),
+    "preset": (".presets", "preset"),
+    "RunFailed": (".runner", "RunFailed"),
+    "resume": (".runner", "resume"),
+    "run_case": (".runner", "run_case"),
+}
 
-__all__ = ["Case", "CaseError", "InstabilityError", "RunFailed", "Simulation", "load_case", "parse_case",
-           "preset", "resume", "run_case", "__version__"]
+__all__ = sorted(_LAZY) + ["__version__"]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        mod, attr = _LAZY[name]
+        return getattr(importlib.import_module(mod, __name__), attr)
+    raise AttributeError(f"module 'mesosph' has no attribute {name!r}")

@@ -86,6 +86,22 @@ def cmd_validate_case(args) -> int:
     return run_validation(args.name, Path(args.out), threads=args.threads)
 
 
+def cmd_report(args) -> int:
+    from .post.report import make_report
+
+    path = make_report(Path(args.run_dir), measured_csv=args.measured)
+    print(f"report: {path}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .post.compare import compare
+
+    path = compare([Path(d) for d in args.run_dirs], Path(args.out))
+    print(f"comparison: {path}")
+    return 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="mesosph", description="Multi-scale SPH–FEM simulator for soil–structure interaction")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -114,6 +130,14 @@ def main(argv=None) -> int:
     vc.add_argument("--out", default="runs/validation")
     vc.add_argument("--threads", type=int)
     vc.set_defaults(func=cmd_validate_case)
+    rp = sub.add_parser("report", help="figures, numbers and report.html of a trapdoor run folder")
+    rp.add_argument("run_dir")
+    rp.add_argument("--measured", help="CSV of measured Delta,rho to overlay on the GRC")
+    rp.set_defaults(func=cmd_report)
+    cp = sub.add_parser("compare", help="overlay the GRCs and tabulate the summaries of several runs")
+    cp.add_argument("run_dirs", nargs="+")
+    cp.add_argument("--out", default="runs/compare")
+    cp.set_defaults(func=cmd_compare)
     args = p.parse_args(argv)
     try:
         return args.func(args)
