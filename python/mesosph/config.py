@@ -206,7 +206,41 @@ class BlockScenario(Strict):
     amplitude: Positive = 0.01
 
 
-Scenario = Annotated[Union[ColumnScenario, CollapseScenario, BlockScenario], Field(discriminator="type")]
+class TrapdoorScenario(Strict):
+    """The trapdoor test (the seed's §3): receptacle, soil bed, door between two bases."""
+
+    type: Literal["trapdoor"]
+    #: receptacle length along x and width along y (m)
+    box_length: Positive = 0.7
+    box_width: Positive = 0.3
+    #: trapdoor width B (m), centred between the two fixed bases
+    door_width: Positive = 0.15
+    #: soil height H over B
+    h_over_b: Annotated[float, _range(0.25, 8.0)] = 1.0
+    #: quasi-2D slab: periodic along y, this many spacings thick (None = full 3D box)
+    slab_layers: Annotated[int, Field(ge=4, le=200)] | None = None
+    door: Literal["rigid"] = "rigid"
+    wall_friction: NonNegative = 0.05
+    base_friction: NonNegative = 0.5
+    door_friction: NonNegative = 0.5
+    #: initial stress: isotropic p = γ(H − z) (K = 1), a K0 state, or zero
+    initial_stress: Literal["isotropic", "k0", "zero"] = "isotropic"
+    #: K0 of the "k0" initial state (None = Jaky 1 − sin φ)
+    k0: Annotated[float, _range(0.0, 2.0)] | None = None
+    #: stage I: damping, stop criterion E_k/E_p, limits (simulated s)
+    equilibrium_damping: Literal["kinetic", "viscous", "local"] = "kinetic"
+    equilibrium_ke_ratio: Positive = 1e-5
+    equilibrium_min_time: NonNegative = 0.1
+    equilibrium_max_time: Positive = 1.0
+    #: stage II: door speed (m/s), stroke over B, ramp-up time (s)
+    door_speed: Positive = 0.015
+    stroke_over_b: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.2
+    ramp_time: NonNegative = 0.01
+    #: speed-up factor of the door for quick studies (reported with a quasi-static check)
+    time_scale: Annotated[float, _range(1.0, 100.0)] = 1.0
+
+
+Scenario = Annotated[Union[ColumnScenario, CollapseScenario, BlockScenario, TrapdoorScenario], Field(discriminator="type")]
 
 
 class Case(Strict):

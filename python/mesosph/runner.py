@@ -48,6 +48,8 @@ class RunnerState:
     next_snapshot: float = 0.0
     snapshots: list = field(default_factory=list)  # [(time, vtu name, npz name)]
     series_rows: int = 0
+    #: rows of each extra table at the last checkpoint
+    table_rows: dict = field(default_factory=dict)
     stage_log: list = field(default_factory=list)
     wall_time: float = 0.0
     #: the current stage's damping has been set (a resumed run must not reset it)
@@ -119,8 +121,15 @@ class Runner:
         cols = ["time", "step", "dt", "stage", "kinetic_energy", "potential_energy", "ke_ratio"]
         cols += [f"{w}_{c}" for w in self.walls for c in ("fx", "fy", "fz")] + extra
         self.series = Series(self.out / "series" / "main.csv", cols)
+        self.tables = []
+        for name, tcols, fn in self.built.tables:
+            if not resume:
+                (self.out / name).unlink(missing_ok=True)
+            self.tables.append((name, Series(self.out / name, tcols), fn))
         if resume:
             self.series.truncate(self.state.series_rows)
+            for name, ser, _ in self.tables:
+                ser.truncate(self.state.table_rows.get(name, 0))
 
     # ------------------------------------------------------------------ pieces
     def _row(self, stage: str) -> dict:
@@ -133,6 +142,12 @@ class Runner:
         if self.built.measure:
             row.update(self.built.measure(s))
         return row
+
+    def _tables(self, stage: str, row: dict) -> None:
+        for _, ser, fn in self.tables:
+            r = fn(self.sim, stage, row)
+            if r is not None:
+                ser.append(r)
 
     def snapshot(self) -> None:
         s = self.sim
@@ -148,8 +163,10 @@ class Runner:
         import io as _io
 
         buf = _io.BytesIO()
+        extra = self.built.snapshot_extra(s) if self.built.snapshot_extra else {}
         np.savez_compressed(buf, x=x, x0=x - u, u=u, sigma=fields["stress"], eps_pl=fields["plastic_strain"][:, 0],
-                            time=s.time, **{n: fields[n] for n in names if n not in ("position", "displacement", "stress")})
+                            time=s.time, **{n: fields[n] for n in names if n not in ("position", "displacement", "stress")},
+                            **extra)
         atomic_write_bytes(self.out / "snapshots" / npz, buf.getvalue())
         self.state.snapshots.append((s.time, vtu, npz))
         if self.case.output.vtu:
@@ -160,6 +177,7 @@ class Runner:
         name = f"ckpt_{self.state.chunks:09d}.bin"
         atomic_write_bytes(ck / name, self.sim.checkpoint())
         self.state.series_rows = self.series.rows()
+        self.state.table_rows = {name: ser.rows() for name, ser, _ in self.tables}
         old = ck / "latest.json"
         prev = json.loads(old.read_text())["file"] if old.exists() else None
         atomic_write_json(old, {"file": name, "state": asdict(self.state)})
@@ -203,7 +221,10 @@ class Runner:
                 stage = stages[st.stage_index]
                 if not st.stage_started:
                     self.sim.set_damping(json.dumps(stage.damping.to_rust()))
+                    if self.built.on_stage_start:
+                        self.built.on_stage_start(self.sim, stage.name)
                     st.stage_started = True
+                    self._tables(stage.name, self._row(stage.name))
                 t_end = st.stage_t0 + stage.duration
                 reason = "duration"
                 while self.sim.time < t_end - 1e-12:
@@ -217,6 +238,7 @@ class Runner:
                     chunks_here += 1
                     row = self._row(stage.name)
                     self.series.append(row)
+                    self._tables(stage.name, row)
                     bar.update(sum(s.duration for s in stages[: st.stage_index]) + self.sim.time - st.stage_t0, stage.name)
                     if self.sim.time >= st.next_snapshot:
                         self.snapshot()

@@ -82,13 +82,14 @@ impl Kernel for CubicSpline {
     }
     #[inline(always)]
     fn df(&self, q: f64) -> f64 {
+        // branch-light: both pieces are evaluated and one is selected
+        let inner = -2.0 * q + 1.5 * q * q;
+        let t = (2.0 - q).max(0.0);
+        let outer = -0.5 * t * t;
         if q < 1.0 {
-            -2.0 * q + 1.5 * q * q
-        } else if q < 2.0 {
-            let t = 2.0 - q;
-            -0.5 * t * t
+            inner
         } else {
-            0.0
+            outer
         }
     }
 }

@@ -7,10 +7,10 @@ checks that a single-field validator cannot (they run before any work starts).
 from __future__ import annotations
 
 from ..config import Case, CaseError
-from . import block, collapse, column
+from . import block, collapse, column, trapdoor
 from .base import Built
 
-_BUILDERS = {"column": column.build, "collapse": collapse.build, "block": block.build}
+_BUILDERS = {"column": column.build, "collapse": collapse.build, "block": block.build, "trapdoor": trapdoor.build}
 
 
 def build(case: Case) -> Built:
@@ -36,6 +36,17 @@ def check_case(case: Case) -> None:
         errs.append(f"scenario.layers: {sc.layers} spacings is thinner than the kernel support")
     if case.material.type == "drucker_prager" and case.material.psi_deg > case.material.phi_deg:
         errs.append(f"material.psi_deg: {case.material.psi_deg:g} exceeds material.phi_deg = {case.material.phi_deg:g}")
+    if sc.type == "trapdoor":
+        if sc.door_width >= sc.box_length:
+            errs.append(f"scenario.door_width: {sc.door_width:g} m is not narrower than the box (scenario.box_length = {sc.box_length:g} m)")
+        if sc.h_over_b * sc.door_width < 4 * dx:
+            errs.append(f"scenario.h_over_b: the bed ({sc.h_over_b * sc.door_width:g} m) holds fewer than 4 particles of sph.dx = {dx:g} m")
+        if sc.door_width < 3 * dx:
+            errs.append(f"scenario.door_width: {sc.door_width:g} m spans fewer than 3 particles of sph.dx = {dx:g} m")
+        if sc.slab_layers is not None and sc.slab_layers * dx < radius:
+            errs.append(f"scenario.slab_layers: {sc.slab_layers} spacings is thinner than the search radius {radius:.4g} m")
+        if case.stages:
+            errs.append("stages: the trapdoor scenario defines its own two stages; set scenario.equilibrium_* and scenario.door_speed instead")
     names = [s.name for s in case.stages]
     if len(set(names)) != len(names):
         errs.append(f"stages: stage names must be unique, got {names}")

@@ -26,6 +26,12 @@ class Built:
     finalize: Callable[[object, object], dict] | None = None
     #: free-form geometry for post-processing
     geometry: dict = field(default_factory=dict)
+    #: called when a stage starts: (sim, stage name) -> None (e.g. start the door motion)
+    on_stage_start: Callable[[object, str], None] | None = None
+    #: extra tables at the run folder's root: (file name, columns, fn(sim, stage, main row) -> row | None)
+    tables: list = field(default_factory=list)
+    #: extra arrays for the npz snapshots: sim -> {name: array}
+    snapshot_extra: Callable[[object], dict] | None = None
 
 
 def lattice(nx: int, ny: int, nz: int, dx: float, origin=(0.0, 0.0, 0.0)) -> np.ndarray:

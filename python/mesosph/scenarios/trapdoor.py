@@ -1,0 +1,177 @@
+"""The trapdoor test of soil arching (the seed's sections 3–4; `sph-fem.md` §A12, §A14, T7).
+
+A sand bed fills a receptacle (length L along x, width W along y) to height H = (H/B)·B over a
+trapdoor of width B centred between two fixed bases. Stage I settles the bed under gravity with
+damping until E_k/E_p is small and the door pressure has settled; ρ0 = P_door/(γH) is recorded
+with γH = (soil weight)/(L·W) measured on the settled bed (exact for a full box:
+γ = weight/volume and H = volume/(L W)). Stage II lowers the door at a prescribed speed to a
+stroke of 0.2 B with damping off; every chunk the door force, ρ = P_m/(γH), Δ = δ/B, the base
+and wall forces are written to ``grc.csv``.
+
+The container walls (μ = 0.05) and the bases are rigid planes; the door is a rigid moving
+patch (``door = "rigid"``) with vertical step faces at its edges so that no particle can slip
+under a base. A quasi-2D slab mode (``slab_layers``) makes the box periodic along y.
+
+References: Xiong H, Qiu Y, Shi X et al. (2024) Acta Geotech 19:2419–2443 ("the seed");
+Terzaghi K (1943) Theoretical soil mechanics.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import Case, DampingConfig, StageConfig, UntilConfig
+from ..outputs import read_series
+from .base import Built, geostatic_stress, lattice, world_config
+
+STAGE_I, STAGE_II = "equilibrium", "loading"
+
+
+def geometry(case: Case) -> dict:
+    sc = case.scenario
+    s = case.sph.dx
+    L, B = sc.box_length, sc.door_width
+    W = sc.slab_layers * s if sc.slab_layers else sc.box_width
+    H = sc.h_over_b * B
+    nx, ny, nz = round(L / s), round(W / s), max(1, round(H / s))
+    return {"B": B, "H": nx and nz * s, "box_length": nx * s, "box_width": ny * s, "nx": nx, "ny": ny, "nz": nz,
+            "x_door": 0.5 * nx * s, "slab": bool(sc.slab_layers)}
+
+
+def build(case: Case) -> Built:
+    sc = case.scenario
+    s = case.sph.dx
+    g = geometry(case)
+    L, W, H, B, xc = g["box_length"], g["box_width"], g["H"], g["B"], g["x_door"]
+    x = lattice(g["nx"], g["ny"], g["nz"], s)
+    vol = np.full(len(x), s**3)
+    rho = case.material.density
+    grav = abs(case.gravity[2])
+    k0 = {"isotropic": 1.0, "k0": sc.k0 if sc.k0 is not None else 1.0 - math.sin(math.radians(_phi(case))), "zero": 0.0}[sc.initial_stress]
+    stress = None if sc.initial_stress == "zero" else geostatic_stress(x[:, 2], H, rho * grav, k0)
+    stroke = sc.stroke_over_b * B
+    depth = stroke + 2 * s  # the step faces reach below the full stroke
+    mu_w, mu_b, mu_d = sc.wall_friction, sc.base_friction, sc.door_friction
+    walls = [
+        _plane("base_left", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[0.0, xc - B / 2]),
+        _plane("base_right", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[xc + B / 2, L]),
+        _plane("door", [0, 0, 0], [0, 0, 1], mu_d, u=[1, 0, 0], ur=[xc - B / 2, xc + B / 2]),
+        # vertical faces of the step between the bases and the lowered door
+        _plane("step_left", [xc - B / 2, 0, 0], [1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
+        _plane("step_right", [xc + B / 2, 0, 0], [-1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
+        _plane("wall_xmin", [0, 0, 0], [1, 0, 0], mu_w),
+        _plane("wall_xmax", [L, 0, 0], [-1, 0, 0], mu_w),
+    ]
+    if not g["slab"]:
+        walls += [_plane("wall_ymin", [0, 0, 0], [0, 1, 0], mu_w), _plane("wall_ymax", [0, W, 0], [0, -1, 0], mu_w)]
+    world = world_config(case, walls, domain=((0.0, 0.0, -depth - s), (L, W, 2 * H + 0.1)),
+                         periodic_y=(0.0, W) if g["slab"] else None)
+    speed = sc.door_speed * sc.time_scale
+    ramp = sc.ramp_time
+    stages = [
+        StageConfig(name=STAGE_I, duration=sc.equilibrium_max_time, damping=DampingConfig(type=sc.equilibrium_damping),
+                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
+        StageConfig(name=STAGE_II, duration=stroke / speed + 0.5 * ramp),
+    ]
+    area = B * W
+    weight = float(vol.sum() * rho * grav)
+    state = {"p0": None}
+
+    def gamma_h(sim) -> float:
+        # γH = weight / (L W) of the settled bed (mass is conserved: the weight is fixed)
+        return weight / (L * W)
+
+    def on_stage_start(sim, stage: str) -> None:
+        if stage == STAGE_II:
+            t0 = sim.time
+            sim.set_wall_motion("door", [[t0, 0.0, 0.0, 0.0], [t0 + ramp, 0.0, 0.0, -speed]])
+
+    def measure(sim) -> dict:
+        f = sim.wall_forces()
+        door = -f["door"][2]
+        return {"door_force_N": door, "door_pressure_Pa": door / area, "rho": door / area / gamma_h(sim),
+                "delta_mm": -1000.0 * sim.wall_displacement("door")[2],
+                "base_left_N": -f["base_left"][2], "base_right_N": -f["base_right"][2]}
+
+    def grc_row(sim, stage: str, row: dict) -> dict | None:
+        if stage != STAGE_II:
+            return None
+        d = row["delta_mm"]
+        return {"time": sim.time, "delta_mm": d, "Delta": d / 1000.0 / B, "rho": row["rho"],
+                "door_force_N": row["door_force_N"], "door_pressure_Pa": row["door_pressure_Pa"],
+                "base_left_N": row["base_left_N"], "base_right_N": row["base_right_N"],
+                "kinetic_energy": row["kinetic_energy"], "potential_energy": row["potential_energy"]}
+
+    def finalize(sim, run_dir) -> dict:
+        return trapdoor_summary(run_dir, B, H, weight / (L * W * H), L, W, weight, sim)
+
+    b = Built(world, x, vol, stress, None, stages, measure, finalize,
+              {"B": B, "H": H, "box_length": L, "box_width": W, "slab": g["slab"], "door_x": xc})
+    b.on_stage_start = on_stage_start
+    b.tables = [("grc.csv", ["time", "delta_mm", "Delta", "rho", "door_force_N", "door_pressure_Pa", "base_left_N",
+                             "base_right_N", "kinetic_energy", "potential_energy"], grc_row)]
+    b.snapshot_extra = lambda sim: {"delta_mm": -1000.0 * sim.wall_displacement("door")[2],
+                                    "Delta": -sim.wall_displacement("door")[2] / B, **_bottom_faces(sim, s, L, W, xc, B)}
+    return b
+
+
+def _phi(case: Case) -> float:
+    return getattr(case.material, "phi_deg", None) or getattr(case.material, "phi_g_deg", 30.0)
+
+
+def _plane(name, point, normal, mu, u=None, ur=None) -> dict:
+    d = {"type": "plane", "name": name, "point": [float(v) for v in point], "normal": [float(v) for v in normal],
+         "friction": float(mu)}
+    if u is not None:
+        d["u_axis"] = [float(v) for v in u]
+        d["u_range"] = [float(v) for v in ur]
+    return d
+
+
+def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float) -> dict:
+    """Contact forces of the particles on the bottom binned into s × s pseudo-faces
+    (face_group 0 door, 1 left base, 2 right base), for the pressure maps."""
+    x = sim.field("position")
+    f = sim.field("contact_force")
+    nx, ny = max(1, round(L / s)), max(1, round(W / s))
+    ix = np.clip((x[:, 0] / s).astype(int), 0, nx - 1)
+    iy = np.clip((x[:, 1] / s).astype(int), 0, ny - 1)
+    on = f[:, 2] > 0
+    fn = np.zeros((nx, ny))
+    np.add.at(fn, (ix[on], iy[on]), f[on, 2])
+    cx, cy = np.meshgrid((np.arange(nx) + 0.5) * s, (np.arange(ny) + 0.5) * s, indexing="ij")
+    grp = np.where(np.abs(cx - xc) <= B / 2, 0, np.where(cx < xc, 1, 2))
+    centers = np.stack([cx.ravel(), cy.ravel(), np.zeros(cx.size)], axis=1)
+    return {"face_centers": centers, "face_area": np.full(cx.size, s * s), "face_force_n": fn.ravel(),
+            "face_group": grp.ravel()}
+
+
+def trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim) -> dict:
+    """ρ0, ρmin, Δ at ρmin, ρfinal, λrec = (ρf − ρm)/(Δf − Δm), the stage-I balance and the
+    quasi-static check (max E_k over the potential energy released)."""
+    g = read_series(run_dir / "grc.csv")
+    out = {"B": B, "H": H, "gamma": gamma, "box_length": L, "box_width": W, "weight_N": weight}
+    if len(g.get("rho", [])) == 0:
+        return out
+    rho, D = g["rho"], g["Delta"]
+    i0 = 0
+    im = int(np.nanargmin(rho))
+    rf, df = float(rho[-1]), float(D[-1])
+    lam = (rf - rho[im]) / (df - D[im]) if df > D[im] else 0.0
+    ek, ep = g["kinetic_energy"], g["potential_energy"]
+    released = np.maximum(ep[0] - ep, 0.0)
+    qs = float(np.max(np.where(released > 0, ek / np.maximum(released, 1e-300), 0.0)[1:])) if len(ek) > 1 else 0.0
+    # stage-I balance: base + door + wall reactions against the weight
+    ser = read_series(run_dir / "series" / "main.csv")
+    i_end = int(np.nonzero(ser["stage"] == STAGE_I)[0][-1]) if np.any(ser["stage"] == STAGE_I) else 0
+    fz = sum(-ser[c][i_end] for c in ser if c.endswith("_fz"))
+    out.update({
+        "rho0": float(rho[i0]), "rho_min": float(rho[im]), "Delta_at_min": float(D[im]), "rho_final": rf,
+        "Delta_final": df, "lambda_rec": float(lam), "stage1_reaction_over_weight": float(fz / weight),
+        "quasi_static_ke_over_released_pe": qs,
+    })
+    below = np.nonzero(rho < 0.8)[0]
+    out["Delta_rho_below_0p8"] = float(D[below[0]]) if len(below) else None
+    return out
