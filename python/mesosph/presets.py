@@ -9,10 +9,39 @@ from .config import Case, CaseError, parse_case
 _BUI2008 = {"type": "drucker_prager", "density": 2650.0, "young": 0.84e6, "poisson": 0.3,
             "phi_deg": 19.8, "cohesion": 0.0, "psi_deg": 0.0}
 
+#: soil of the trapdoor presets until the calibrated 3D-H parameters land: a Drucker–Prager
+#: sand (φ = 35°, ψ = 0) at the seed's unit weight
+_SAND_DP = {"type": "drucker_prager", "density": 1600.0, "young": 10e6, "poisson": 0.3, "phi_deg": 35.0,
+            "cohesion": 0.0, "psi_deg": 0.0}
+
+
+def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, **scenario) -> dict:
+    return {
+        "run": {"name": name, "chunk_steps": 50},
+        "output": {"snapshot_every": 0.1},
+        "sph": {"dx": dx},
+        "material": dict(_SAND_DP),
+        "scenario": {"type": "trapdoor", "h_over_b": h_over_b, **scenario},
+    }
+
+
 PRESETS: dict[str, dict] = {
-    # The README's main job until the trapdoor lands: a coarse Bui 2008 collapse (~1 min).
-    "quick": {
-        "run": {"name": "quick-collapse", "chunk_steps": 100},
+    # The README's main job: a coarse quasi-2D trapdoor, H/B = 1 (~4 min on 2 cores).
+    "quick": _trapdoor("trapdoor-quick", 0.015, 1.0, slab_layers=4, time_scale=2.0),
+    # The seed's particle-count study for H/B = 1 (full 3D box 700 × 300 mm):
+    # PN11550 (s = 14 mm), PN18850 (11.9 mm), PN27202 (10.5 mm), PN46240 (8.8 mm).
+    "seed-pn11550": _trapdoor("trapdoor-pn11550", 0.014),
+    "seed-pn18850": _trapdoor("trapdoor-pn18850", 0.0119),
+    "seed-pn27202": _trapdoor("trapdoor-pn27202", 0.0105),
+    "seed-pn46240": _trapdoor("trapdoor-pn46240", 0.0088),
+    # H/B = 1–4 at the production spacing s = 10.5 mm (over 100,000 particles for H/B = 4)
+    "hb1": _trapdoor("trapdoor-hb1", 0.0105, 1.0),
+    "hb2": _trapdoor("trapdoor-hb2", 0.0105, 2.0),
+    "hb3": _trapdoor("trapdoor-hb3", 0.0105, 3.0),
+    "hb4": _trapdoor("trapdoor-hb4", 0.0105, 4.0),
+    # Bui 2008 collapse, coarse (~1 min)
+    "collapse-quick": {
+        "run": {"name": "collapse-quick", "chunk_steps": 100},
         "output": {"snapshot_every": 0.1},
         "sph": {"dx": 0.005, "kernel": "cubic_spline"},
         "material": _BUI2008,

@@ -30,13 +30,19 @@ STAGE_I, STAGE_II = "equilibrium", "loading"
 
 
 def geometry(case: Case) -> dict:
+    """Lattice dimensions. The door spans a whole number of particle columns and its edges fall
+    between columns (nx − n_B even), so no column straddles an edge: otherwise the edge columns
+    would be counted on the door and ρ0 would come out as (n_B + 1)/n_B."""
     sc = case.scenario
     s = case.sph.dx
-    L, B = sc.box_length, sc.door_width
+    n_b = max(1, round(sc.door_width / s))
+    nx = round(sc.box_length / s)
+    if (nx - n_b) % 2:
+        nx += 1
     W = sc.slab_layers * s if sc.slab_layers else sc.box_width
-    H = sc.h_over_b * B
-    nx, ny, nz = round(L / s), round(W / s), max(1, round(H / s))
-    return {"B": B, "H": nx and nz * s, "box_length": nx * s, "box_width": ny * s, "nx": nx, "ny": ny, "nz": nz,
+    ny = max(1, round(W / s))
+    nz = max(1, round(sc.h_over_b * sc.door_width / s))
+    return {"B": n_b * s, "H": nz * s, "box_length": nx * s, "box_width": ny * s, "nx": nx, "ny": ny, "nz": nz,
             "x_door": 0.5 * nx * s, "slab": bool(sc.slab_layers)}
 
 

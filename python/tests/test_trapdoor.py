@@ -1,0 +1,64 @@
+"""The trapdoor scenario: the quick preset end to end (issue 7 §7) and restart of stage II."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mesosph import CaseError, parse_case, preset
+from mesosph.outputs import read_series
+from mesosph.runner import Runner, resume
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "run"
+    summary = Runner(preset("quick"), out, progress=False).run()
+    return out, summary
+
+
+def test_quick_preset_ground_reaction(quick_run):
+    out, s = quick_run
+    # ρ0: the settled bed loads the door with γH
+    assert 0.95 <= s["rho0"] <= 1.02, s["rho0"]
+    # arching: ρ falls below 0.8 by Δ = 5 %
+    assert s["Delta_rho_below_0p8"] is not None and s["Delta_rho_below_0p8"] <= 0.05
+    # end of stage I: base + door + wall reactions balance the weight within 2 %
+    assert abs(s["stage1_reaction_over_weight"] - 1.0) < 0.02
+    g = read_series(out / "grc.csv")
+    assert {"time", "delta_mm", "Delta", "rho", "door_force_N"} <= set(g)
+    assert g["Delta"][-1] == pytest.approx(0.2, abs=0.002)
+    for k in ("rho0", "rho_min", "Delta_at_min", "rho_final", "lambda_rec", "n_particles", "n_steps", "wall_time_s"):
+        assert k in s
+    # λrec recomputed from the curve
+    i = int(np.argmin(g["rho"]))
+    lam = (g["rho"][-1] - g["rho"][i]) / (g["Delta"][-1] - g["Delta"][i])
+    assert s["lambda_rec"] == pytest.approx(lam, rel=1e-9)
+
+
+def test_quick_preset_no_particle_leaves_the_box(quick_run):
+    out, s = quick_run
+    last = sorted((out / "snapshots").glob("*.npz"))[-1]
+    x = np.load(last)["x"]
+    L, W, H, B = s["box_length"], s["box_width"], s["H"], s["B"]
+    stroke = 0.2 * B
+    assert x[:, 0].min() >= 0.0 and x[:, 0].max() <= L
+    assert x[:, 2].min() >= -stroke - 1e-9 and x[:, 2].max() <= 1.5 * H
+    assert not (out / "failure.json").exists()
+
+
+def test_stage_two_resume_gives_same_grc(tmp_path):
+    case = preset("quick", {"sph": {"dx": 0.025}, "run": {"progress": False}, "output": {"checkpoint_every_chunks": 5}})
+    Runner(case, tmp_path / "a").run()
+    r = Runner(case, tmp_path / "b")
+    # stop well inside stage II (stage I of this case ends after ~40 chunks), between checkpoints
+    assert r.run(max_chunks=63) is None
+    assert json.loads((tmp_path / "b" / "checkpoint" / "latest.json").read_text())["state"]["stage_index"] == 1
+    resume(tmp_path / "b", progress=False)
+    assert (tmp_path / "a" / "grc.csv").read_text() == (tmp_path / "b" / "grc.csv").read_text()
+
+
+def test_door_wider_than_box_is_rejected():
+    with pytest.raises(CaseError, match=r"scenario.door_width: 0.8 m is not narrower than the box"):
+        parse_case({"sph": {"dx": 0.02}, "material": {"type": "elastic"},
+                    "scenario": {"type": "trapdoor", "door_width": 0.8}})
