@@ -11,10 +11,13 @@
 
 pub mod drucker_prager_bui2008;
 pub mod elastic;
+pub mod element_test;
+pub mod h3d;
 
 use crate::math::Sym3;
 pub use drucker_prager_bui2008::DruckerPragerBui2008;
 pub use elastic::LinearElastic;
+pub use h3d::{H3d, H3dParams};
 
 /// How the host makes a material's stress update objective (`sph-fem.md` §A5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,0 +1,228 @@
+//! The 3D-H model behind the [`Constitutive`] trait (`3dh-model.md` §7, §12, §13).
+//!
+//! σ^H = (1/V) Σ_k w_k [S11 n⊗n + S22 t⊗t + S33 w⊗w] (Eq. 15, §7.1) with V = Ṽ0·J0·J (§7.2),
+//! returned tension positive, σ_host = −σ^H (§2). Objectivity: corotational (§13, A12).
+
+use super::directions::Directions;
+use super::hexagon::{love_weber, Hex, HexConsts};
+use super::initial::IsoTable;
+use super::kernel::{update_point, PointSums};
+use super::layout::{Layout, F_C, F_COL, F_D, F_E, F_S, F_T, HEX_B};
+use super::params::{H3dParams, Storage};
+use crate::material::{Constitutive, MaterialError, Objectivity};
+use crate::math::Sym3;
+
+/// Sub-step threshold on max |δε_ii| of one host increment (§13).
+pub const SUBSTEP_STRAIN: f64 = 1e-4;
+
+/// The 3D-H material: parameters, constant tables, the tabulated isotropic path and the
+/// small-strain moduli (computed once at construction).
+#[derive(Clone, Debug)]
+pub struct H3d {
+    pub params: H3dParams,
+    pub dirs: Directions,
+    pub hc: HexConsts,
+    pub layout: Layout,
+    /// Ṽ0 (§3.3).
+    pub v0: f64,
+    /// Virgin lengths l1 = D(1 + 2 cos α0), l2 = l3 = 2 D sin α0.
+    pub l1_0: f64,
+    pub l2_0: f64,
+    pub(crate) iso: IsoTable,
+    /// Normalised small-strain moduli K·D/kn, G·D/kn (§9.2).
+    pub k_hat: f64,
+    pub g_hat: f64,
+}
+
+impl H3d {
+    /// Validate the parameters, build the direction tables, tabulate the isotropic path and
+    /// probe the small-strain moduli.
+    pub fn new(params: H3dParams) -> Result<H3d, MaterialError> {
+        params.validate()?;
+        let a0 = params.alpha0_deg.to_radians();
+        let dg = params.grain_diameter;
+        let hc = HexConsts {
+            kn: params.kn,
+            kt: params.kt,
+            mu: params.phi_g_deg.to_radians().tan(),
+            dg,
+            g2: params.g2 as f64,
+            keep_c: if params.keep_c { 1.0 } else { 0.0 },
+        };
+        let dirs = Directions::new(params.quadrature);
+        let layout = Layout { storage: params.storage, nf: dirs.nf };
+        let v0 = params.v0();
+        let l1_0 = dg * (1.0 + 2.0 * a0.cos());
+        let l2_0 = 2.0 * dg * a0.sin();
+        let iso = IsoTable::build(&hc, a0, v0, l1_0, l2_0, params.iso_strain_step, params.iso_table_p_max);
+        let mut m = H3d { params, dirs, hc, layout, v0, l1_0, l2_0, iso, k_hat: 0.0, g_hat: 0.0 };
+        let (k, g) = super::initial::probe_moduli(&m);
+        m.k_hat = k * dg / m.params.kn;
+        m.g_hat = g * dg / m.params.kn;
+        Ok(m)
+    }
+
+    /// Values per point of the state buffer.
+    pub fn state_len(&self) -> usize {
+        self.layout.len()
+    }
+
+    /// Virgin state (§12 Initialization): d = D, α = α0, T = 0, virgin lengths, J0 = 1.
+    pub fn virgin_state(&self, st: &mut [f64]) {
+        let h = Hex::virgin(self.hc.dg, self.params.alpha0_deg.to_radians());
+        self.set_uniform(st, &h, self.l1_0, self.l2_0, 1.0);
+    }
+
+    /// Give every frame the same hexagon state(s) and lengths (an isotropic state, A ≡ B).
+    pub fn set_uniform(&self, st: &mut [f64], h: &Hex, l1: f64, l2: f64, j0: f64) {
+        let nf = self.layout.nf;
+        let nb = if self.layout.storage == Storage::Full { 2 } else { 1 };
+        for b in 0..nb {
+            let o = b * HEX_B;
+            for (f, v) in [(F_D, h.d), (F_E, h.e), (F_C, h.c), (F_S, h.s), (F_T, h.t), (F_COL, h.col)] {
+                st[self.layout.off(o + f)..][..nf].fill(v);
+            }
+        }
+        st[self.layout.l1()..][..nf].fill(l1);
+        st[self.layout.l2()..][..nf].fill(l2);
+        if self.layout.storage == Storage::Full {
+            st[self.layout.l3()..][..nf].fill(l2);
+        }
+        st[self.layout.j0()] = j0;
+    }
+
+    /// Hexagon A (b = 0) or B (b = 1, full storage) of frame k.
+    pub fn hex(&self, st: &[f64], k: usize, b: usize) -> Hex {
+        let o = b * HEX_B;
+        let g = |f: usize| st[self.layout.off(o + f) + k];
+        Hex { d: g(F_D), e: g(F_E), c: g(F_C), s: g(F_S), t: g(F_T), col: g(F_COL) }
+    }
+
+    /// Lengths (l1, l2, l3) of frame k (l3 = NaN with A-only storage).
+    pub fn lengths(&self, st: &[f64], k: usize) -> (f64, f64, f64) {
+        let l3 = if self.layout.storage == Storage::Full { st[self.layout.l3() + k] } else { f64::NAN };
+        (st[self.layout.l1() + k], st[self.layout.l2() + k], l3)
+    }
+
+    /// One increment δε (tension positive, tensor shear) of one point's state, in place,
+    /// sub-stepped when max |δε_ii| > 10⁻⁴ (§13). Returns the sums of the last sub-step.
+    pub fn step(&self, de: &Sym3, st: &mut [f64]) -> PointSums {
+        let m = de.0[0].abs().max(de.0[1].abs()).max(de.0[2].abs());
+        let nsub = if m > SUBSTEP_STRAIN { (m / SUBSTEP_STRAIN).ceil() as usize } else { 1 };
+        if nsub == 1 {
+            return update_point(self, de, st);
+        }
+        let d = *de * (1.0 / nsub as f64);
+        let mut r = PointSums::default();
+        for _ in 0..nsub {
+            r = update_point(self, &d, st);
+        }
+        r
+    }
+
+    /// Host stress (tension positive) from the sums of a step: −S / (Ṽ0 J0 J).
+    #[inline]
+    pub fn stress_from_sums(&self, sums: &PointSums, st: &[f64], jacobian: f64) -> Sym3 {
+        let v = self.v0 * st[self.layout.j0()] * jacobian;
+        Sym3(sums.s) * (-1.0 / v)
+    }
+
+    /// Love–Weber sums of a state without updating it (for output and initial states).
+    pub fn sums(&self, st: &[f64]) -> PointSums {
+        let nf = self.layout.nf;
+        let full = self.layout.storage == Storage::Full;
+        let mut r = PointSums::default();
+        for k in 0..nf {
+            let w = self.dirs.weight[k];
+            let ha = self.hex(st, k, 0);
+            let (snn_a, stt) = love_weber(&self.hc, &ha);
+            let (snn, sww, fac) = if full {
+                let (snn_b, sww) = love_weber(&self.hc, &self.hex(st, k, 1));
+                (snn_a + snn_b, sww, 1.0)
+            } else {
+                (snn_a, 0.0, 2.0)
+            };
+            for q in 0..6 {
+                r.s[q] += fac * w * (snn * self.dirs.nn[q][k] + stt * self.dirs.tt[q][k] + sww * self.dirs.ww[q][k]);
+            }
+            let open = |h: &Hex| if h.d >= self.hc.dg && h.col == 0.0 { 1.0 } else { 0.0 };
+            let colf = |h: &Hex| h.col;
+            if full {
+                let hb = self.hex(st, k, 1);
+                r.open += 0.5 * w * (open(&ha) + open(&hb));
+                r.col += 0.5 * w * (colf(&ha) + colf(&hb));
+            } else {
+                r.open += w * open(&ha);
+                r.col += w * colf(&ha);
+            }
+        }
+        r
+    }
+
+    /// Host stress (tension positive) of a state, J relative to the initial state.
+    pub fn stress(&self, st: &[f64], jacobian: f64) -> Sym3 {
+        self.stress_from_sums(&self.sums(st), st, jacobian)
+    }
+
+    /// Isotropic state at mean pressure p0 (Pa, compression positive) by the incremental
+    /// path of §8.1 (tabulated); returns the host stress actually carried (≈ −p0 I).
+    pub fn init_isotropic(&self, p0: f64, st: &mut [f64]) -> Sym3 {
+        if p0 <= 0.0 {
+            self.virgin_state(st);
+            return Sym3::ZERO;
+        }
+        let ip = self.iso.at(&self.hc, self.v0, p0);
+        self.set_uniform(st, &ip.hex, ip.l1, ip.l2, ip.j);
+        self.stress(st, 1.0)
+    }
+}
+
+/// Names of the per-point diagnostics written by `update`.
+pub const H3D_DIAG_NAMES: [&str; 3] = ["sliding_fraction", "open_fraction", "collapsed_fraction"];
+
+impl Constitutive for H3d {
+    fn state_len(&self) -> usize {
+        self.layout.len()
+    }
+    fn diag_len(&self) -> usize {
+        3
+    }
+    fn diag_names(&self) -> &'static [&'static str] {
+        &H3D_DIAG_NAMES
+    }
+    fn objectivity(&self) -> Objectivity {
+        Objectivity::Corotational
+    }
+    /// (K, G) = (K̂, Ĝ)·kn/D, probed once at construction around the isotropic state at
+    /// κ = 1000; with linear springs they barely depend on p (§9.2), so `p` is not used.
+    fn elastic_moduli(&self, _p: f64) -> (f64, f64) {
+        let s = self.params.kn / self.params.grain_diameter;
+        (self.k_hat * s, self.g_hat * s)
+    }
+    /// Isotropic incremental state (§8.1) at the mean pressure of `stress`; J0 is that state's
+    /// Jacobian relative to the virgin state, so the host passes ρ_init/ρ afterwards.
+    fn init_state(&self, stress: &Sym3, state: &mut [f64]) -> Result<Sym3, MaterialError> {
+        if !stress.is_finite() {
+            return Err(MaterialError("h3d init_state: non-finite initial stress".into()));
+        }
+        Ok(self.init_isotropic(-stress.mean(), state))
+    }
+    fn update(
+        &self,
+        _stress_old: &Sym3,
+        dstrain: &Sym3,
+        jacobian: f64,
+        state_old: &[f64],
+        state_new: &mut [f64],
+        diag: &mut [f64],
+    ) -> Sym3 {
+        state_new.copy_from_slice(state_old);
+        let r = self.step(dstrain, state_new);
+        if diag.len() >= 3 {
+            diag[0] = r.slide;
+            diag[1] = r.open;
+            diag[2] = r.col;
+        }
+        self.stress_from_sums(&r, state_new, jacobian)
+    }
+}
