@@ -82,13 +82,17 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 /// columns b×r, r×a, a×b: |D| = 2dc r1 − 4d r2 − 2s r3.
 #[inline(always)]
 pub fn solve3(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f64, b3: f64) -> (f64, f64, f64, f64) {
-    let dc = d * c;
-    let ds = d * s;
-    let det = 2.0 * dc * r1 - 4.0 * d * r2 - 2.0 * s * r3;
+    let dc2 = 2.0 * d * c;
+    let ds2 = 2.0 * d * s;
+    let s2 = 2.0 * s;
+    let d4 = 4.0 * d;
+    // det = 2dc r1 − 4d r2 − 2s r3, written with fused multiply–adds.
+    let a = dc2.mul_add(r1, -(s2 * r3));
+    let det = (-d4).mul_add(r2, a);
     let inv = 1.0 / det;
-    let dd = (-2.0 * dc * r2 * l1 - (2.0 * ds * r2 + r3) * l2 + 2.0 * dc * b3) * inv;
-    let de = ((2.0 * dc * r1 - 2.0 * s * r3) * l1 + (2.0 * c * r3 + 2.0 * ds * r1) * l2 - 4.0 * d * b3) * inv;
-    let da = (2.0 * s * r2 * l1 + (r1 - 2.0 * c * r2) * l2 - 2.0 * s * b3) * inv;
+    let dd = (-dc2 * r2).mul_add(l1, (-ds2.mul_add(r2, r3)).mul_add(l2, dc2 * b3)) * inv;
+    let de = a.mul_add(l1, (2.0 * c).mul_add(r3, ds2 * r1).mul_add(l2, -d4 * b3)) * inv;
+    let da = (s2 * r2).mul_add(l1, (-2.0 * c).mul_add(r2, r1).mul_add(l2, -s2 * b3)) * inv;
     (dd, de, da, det)
 }
 
@@ -107,7 +111,15 @@ pub fn love_weber(k: &HexConsts, h: &Hex) -> (f64, f64) {
 /// One increment (δl1, δl2) of one hexagon (§5.8, §6, §12 HEX_UPDATE). Branch-free.
 #[inline(always)]
 pub fn hex_step(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> (Hex, HexOut) {
-    let Hex { d, e, c, s, t, col } = h;
+    hex_correct(k, h, dlp, dlq, hex_predict(k, h, dlp, dlq))
+}
+
+/// Steps 1–2 of §5.8: elastic predictor and Mohr–Coulomb test. Returns the sliding code
+/// ξ1 ∈ {−1, +1} when contact 1 slides, 0 when it stays elastic (or is open).
+/// (Split from [`hex_correct`] so that the frame loop runs two short dependency chains.)
+#[inline(always)]
+pub fn hex_predict(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> f64 {
+    let Hex { d, e, c, s, t, .. } = h;
     let act1 = d < k.dg;
     let act2 = e < k.dg;
     let n = k.kn * (k.dg - d).max(0.0);
@@ -120,11 +132,29 @@ pub fn hex_step(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> (Hex, HexOut) {
     let base3 = n * s - t * c;
     // 1. Elastic predictor (A, B, C) = (0, kt d1, 0).
     let (dd0, _, da0, _) = solve3(d, c, s, kn1 * c, r2, sel(act1, base3 - sg * kt1 * d, 0.0), dlp, dlq, 0.0);
-    // 2. Trial forces and the Mohr–Coulomb test (seed Appendix 2).
+    // 2. Trial forces and the Mohr–Coulomb test (seed Appendix 2); ξ = +1 at T_tr = 0.
     let ntr = n - kn1 * dd0;
     let ttr = t + kt1 * d * da0;
     let slide = act1 & (ntr > 0.0) & (ttr.abs() >= k.mu * ntr);
-    let xi = sel(ttr >= 0.0, 1.0, -1.0);
+    sel(slide, sel(ttr >= 0.0, 1.0, -1.0), 0.0)
+}
+
+/// Steps 3–4 of §5.8 for the sliding code of [`hex_predict`]: final solve with the selected
+/// (A1, B1, C1), update, contact loss and collapse (§6), Love–Weber sums of the new state.
+#[inline(always)]
+pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex, HexOut) {
+    let Hex { d, e, c, s, t, col } = h;
+    let act1 = d < k.dg;
+    let act2 = e < k.dg;
+    let n = k.kn * (k.dg - d).max(0.0);
+    let sg = s + k.g2;
+    let kn1 = sel(act1, k.kn, 0.0);
+    let kt1 = sel(act1, k.kt, 0.0);
+    let kn2 = sel(act2, k.kn, 0.0);
+    let r2 = sel(act1, -kn2, 1.0);
+    let base3 = n * s - t * c;
+    let slide = code != 0.0;
+    let xi = code;
     let a1 = sel(slide, k.kn * xi * k.mu, 0.0);
     let b1 = sel(slide, 0.0, kt1 * d);
     let c1 = sel(slide, k.keep_c * (xi * k.mu * n - t), 0.0);

@@ -2,14 +2,19 @@
 //! hexagon steps, Love–Weber sums and the averaged stress (Eq. 15, §7.3), over the
 //! struct-of-arrays state of one point.
 //!
-//! Frames are processed in chunks of [`CH`]; per-lane accumulators (one per frame slot of a
-//! chunk) are summed in a fixed order at the end, so the result is independent of threads and
-//! of the SIMD width. The same inlined code is compiled twice, for the baseline target and
-//! with AVX2 enabled (selected at run time); IEEE operations are lane-wise and no FMA
-//! contraction happens, so both give bit-identical results.
+//! Frames are processed in chunks of [`CH`]: the chunk's old values are copied into local
+//! arrays (from the old buffer, or from the new one when sub-stepping in place), the
+//! vectorised loop writes the new buffer directly. Per-lane accumulators (one per frame slot
+//! of a chunk) are summed in a fixed order at the end, so the result is independent of threads
+//! and of the SIMD width. The same inlined code is compiled for the baseline target and with
+//! AVX2 + FMA enabled (selected at run time). Fused multiply–adds are written explicitly
+//! (`mul_add`, correctly rounded everywhere: a hardware instruction with FMA, the libm `fma`
+//! otherwise), IEEE operations are lane-wise and the compiler contracts nothing else, so the
+//! variants give bit-identical results (the baseline is slow, it serves only CPUs without
+//! AVX2/FMA).
 
-use super::hexagon::{hex_step, Hex, HexConsts};
-use super::layout::Layout;
+use super::hexagon::{hex_correct, hex_predict, Hex, HexConsts};
+use super::layout::HEX_B;
 use super::model::H3d;
 use super::params::Storage;
 use crate::math::Sym3;
@@ -39,82 +44,68 @@ impl Acc {
         Acc { s: [[0.0; CH]; 6], slide: [0.0; CH], open: [0.0; CH], col: [0.0; CH] }
     }
     fn finish(&self, scale: f64, fscale: f64) -> PointSums {
+        let sum = |v: &[f64; CH]| v.iter().fold(0.0, |a, b| a + b);
         let mut r = PointSums::default();
         for q in 0..6 {
-            let mut a = 0.0;
-            for j in 0..CH {
-                a += self.s[q][j];
-            }
-            r.s[q] = a * scale;
+            r.s[q] = sum(&self.s[q]) * scale;
         }
-        let sum = |v: &[f64; CH]| v.iter().fold(0.0, |a, b| a + b) * fscale;
-        r.slide = sum(&self.slide);
-        r.open = sum(&self.open);
-        r.col = sum(&self.col);
+        r.slide = sum(&self.slide) * fscale;
+        r.open = sum(&self.open) * fscale;
+        r.col = sum(&self.col) * fscale;
         r
     }
 }
 
-/// Field offsets of one hexagon within a point's state.
+/// Where the old values come from.
 #[derive(Clone, Copy)]
-struct HexFields {
-    d: usize,
-    e: usize,
-    c: usize,
-    s: usize,
-    t: usize,
-    col: usize,
+pub enum Src<'a> {
+    /// A separate old buffer (double buffering).
+    Other(&'a [f64]),
+    /// The new buffer itself (sub-steps).
+    InPlace,
 }
 
-/// One hexagon pass over frames [k0, k0 + len) of `buf`, in place (the chunk is read whole
-/// before it is written).
-/// `lq` is the offset of the transverse length (l2 for A, l3 for B), `qq` its direction table.
+/// One hexagon pass over one chunk: old values `inp` (d, e, c, s, t, col), lengths, local
+/// strains; writes the new values into `out` and the weighted Love–Weber sums.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn hex_pass(
     hc: &HexConsts,
-    f: HexFields,
-    l1: usize,
-    lq: usize,
-    k0: usize,
     len: usize,
-    buf: &mut [f64],
+    inp: &[[f64; CH]; 6],
+    l1: &[f64; CH],
+    lq: &[f64; CH],
     enn: &[f64; CH],
     eqq: &[f64; CH],
     w: &[f64],
+    out: &mut [&mut [f64]],
     snn: &mut [f64; CH],
     sqq: &mut [f64; CH],
     acc: &mut Acc,
 ) {
-    let src: &[f64] = buf;
-    let (sd, se, sc, ss, st, scol) = (
-        &src[f.d + k0..f.d + k0 + len],
-        &src[f.e + k0..f.e + k0 + len],
-        &src[f.c + k0..f.c + k0 + len],
-        &src[f.s + k0..f.s + k0 + len],
-        &src[f.t + k0..f.t + k0 + len],
-        &src[f.col + k0..f.col + k0 + len],
-    );
-    let (sl1, slq) = (&src[l1 + k0..l1 + k0 + len], &src[lq + k0..lq + k0 + len]);
-    let w = &w[k0..k0 + len];
-    let mut out = [[0.0f64; CH]; 6];
+    let [od, oe, oc, os, ot, ocol] = out else { unreachable!() };
+    let (od, oe, oc, os, ot, ocol) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut os[..len], &mut ot[..len], &mut ocol[..len]);
+    let w = &w[..len];
+    // Two loops (predictor, corrector): two short dependency chains instead of one long one.
+    let mut code = [0.0; CH];
     for j in 0..len {
-        let h = Hex { d: sd[j], e: se[j], c: sc[j], s: ss[j], t: st[j], col: scol[j] };
-        let (hn, o) = hex_step(hc, h, sl1[j] * enn[j], slq[j] * eqq[j]);
-        out[0][j] = hn.d;
-        out[1][j] = hn.e;
-        out[2][j] = hn.c;
-        out[3][j] = hn.s;
-        out[4][j] = hn.t;
-        out[5][j] = hn.col;
-        snn[j] += w[j] * o.snn;
-        sqq[j] = w[j] * o.stt;
-        acc.slide[j] += w[j] * o.slide;
-        acc.open[j] += w[j] * o.open;
-        acc.col[j] += w[j] * o.col;
+        let h = Hex { d: inp[0][j], e: inp[1][j], c: inp[2][j], s: inp[3][j], t: inp[4][j], col: inp[5][j] };
+        code[j] = hex_predict(hc, h, l1[j] * enn[j], lq[j] * eqq[j]);
     }
-    for (q, off) in [f.d, f.e, f.c, f.s, f.t, f.col].into_iter().enumerate() {
-        buf[off + k0..off + k0 + len].copy_from_slice(&out[q][..len]);
+    for j in 0..len {
+        let h = Hex { d: inp[0][j], e: inp[1][j], c: inp[2][j], s: inp[3][j], t: inp[4][j], col: inp[5][j] };
+        let (hn, o) = hex_correct(hc, h, l1[j] * enn[j], lq[j] * eqq[j], code[j]);
+        od[j] = hn.d;
+        oe[j] = hn.e;
+        oc[j] = hn.c;
+        os[j] = hn.s;
+        ot[j] = hn.t;
+        ocol[j] = hn.col;
+        snn[j] = w[j].mul_add(o.snn, snn[j]);
+        sqq[j] = w[j] * o.stt;
+        acc.slide[j] = w[j].mul_add(o.slide, acc.slide[j]);
+        acc.open[j] = w[j].mul_add(o.open, acc.open[j]);
+        acc.col[j] = w[j].mul_add(o.col, acc.col[j]);
     }
 }
 
@@ -122,7 +113,11 @@ fn hex_pass(
 fn localise(tab: &[Vec<f64>; 6], de: &[f64; 6], k0: usize, len: usize, out: &mut [f64; CH]) {
     let t: [&[f64]; 6] = std::array::from_fn(|q| &tab[q][k0..k0 + len]);
     for j in 0..len {
-        out[j] = t[0][j] * de[0] + t[1][j] * de[1] + t[2][j] * de[2] + t[3][j] * de[3] + t[4][j] * de[4] + t[5][j] * de[5];
+        let mut a = t[0][j] * de[0];
+        for q in 1..6 {
+            a = t[q][j].mul_add(de[q], a);
+        }
+        out[j] = a;
     }
 }
 
@@ -132,50 +127,133 @@ fn accumulate(tab: &[Vec<f64>; 6], k0: usize, len: usize, sv: &[f64; CH], acc: &
         let t = &tab[q][k0..k0 + len];
         let a = &mut acc.s[q][..len];
         for j in 0..len {
-            a[j] += sv[j] * t[j];
+            a[j] = sv[j].mul_add(t[j], a[j]);
         }
     }
 }
 
+/// Copy field `f` of the block starting at `base` (block length `len`) into `dst`.
 #[inline(always)]
-fn update_impl(m: &H3d, de: &Sym3, buf: &mut [f64]) -> PointSums {
-    let lay: &Layout = &m.layout;
+fn load(src: &[f64], base: usize, f: usize, len: usize, dst: &mut [f64; CH]) {
+    dst[..len].copy_from_slice(&src[base + f * len..base + (f + 1) * len]);
+}
+
+/// Prefetch the cache lines of `n` values from `p` into L1 (no-op off x86_64). The pointer
+/// is only a hint: it is formed with `wrapping_add` and never dereferenced.
+#[inline(always)]
+fn prefetch(p: *const f64, n: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let mut i = 0;
+        while i < n {
+            // SAFETY: prefetching is non-faulting and has no architectural effect.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(i) as *const i8) };
+            i += 8;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, n);
+}
+
+#[inline(always)]
+fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
     let dirs = &m.dirs;
     let nf = dirs.nf;
+    let full = m.layout.storage == Storage::Full;
+    let nfields = m.layout.nfields();
+    let f_l1 = m.layout.f_l1();
+    let (f_l2, f_l3) = (f_l1 + 1, f_l1 + 2);
     // Tensor shear doubled once, so n·δε·n = Σ_q (n⊗n)_q δε̂_q (Eq. 13).
     let e = de.0;
     let eh = [e[0], e[1], e[2], 2.0 * e[3], 2.0 * e[4], 2.0 * e[5]];
-    let fa = HexFields { d: lay.off(0), e: lay.off(1), c: lay.off(2), s: lay.off(3), t: lay.off(4), col: lay.off(5) };
-    let full = lay.storage == Storage::Full;
-    let fb = HexFields { d: lay.off(6), e: lay.off(7), c: lay.off(8), s: lay.off(9), t: lay.off(10), col: lay.off(11) };
-    let (l1, l2, l3) = (lay.l1(), lay.l2(), lay.l3());
     let mut acc = Acc::new();
     let mut k0 = 0;
     while k0 < nf {
         let len = CH.min(nf - k0);
-        let (mut enn, mut ett, mut eww) = ([0.0; CH], [0.0; CH], [0.0; CH]);
+        let base = k0 * nfields;
+        // Prefetch the next block (old and new buffers): the kernel walks the state
+        // sequentially, but the hardware prefetcher restarts at every 4 KiB page.
+        if m.prefetch && k0 + len < nf {
+            let nb = base + nfields * len;
+            let nlen = nfields * CH.min(nf - k0 - len);
+            let s: &[f64] = match src {
+                Src::Other(s) => s,
+                Src::InPlace => buf,
+            };
+            prefetch(s[nb..].as_ptr(), nlen);
+            if let Src::Other(_) = src {
+                prefetch(buf[nb..].as_ptr(), nlen);
+            }
+        } else if m.prefetch {
+            // Last block: prefetch the first block of the *next* point, which hosts store
+            // right after this one (prefetching never faults, so an address past the end of
+            // the slice is harmless; it is formed with `wrapping_add`, never dereferenced).
+            let nlen = nfields * CH.min(nf);
+            let (ps, pb) = match src {
+                Src::Other(s) => (s.as_ptr(), buf.as_ptr()),
+                Src::InPlace => (buf.as_ptr(), buf.as_ptr()),
+            };
+            let total = m.layout.len();
+            prefetch(ps.wrapping_add(total), nlen);
+            if let Src::Other(_) = src {
+                prefetch(pb.wrapping_add(total), nlen);
+            }
+        }
+        // Old values of this chunk.
+        let mut inp_a = [[0.0; CH]; 6];
+        let mut inp_b = [[0.0; CH]; 6];
+        let (mut l1, mut l2, mut l3) = ([0.0; CH], [0.0; CH], [0.0; CH]);
+        {
+            let s: &[f64] = match src {
+                Src::Other(s) => s,
+                Src::InPlace => buf,
+            };
+            for f in 0..6 {
+                load(s, base, f, len, &mut inp_a[f]);
+                if full {
+                    load(s, base, HEX_B + f, len, &mut inp_b[f]);
+                }
+            }
+            load(s, base, f_l1, len, &mut l1);
+            load(s, base, f_l2, len, &mut l2);
+            if full {
+                load(s, base, f_l3, len, &mut l3);
+            }
+        }
+        // Field slices of the new buffer, restricted to this chunk.
+        let mut it = buf[base..base + nfields * len].chunks_exact_mut(len);
+        let mut out: [&mut [f64]; 15] = std::array::from_fn(|_| it.next().unwrap_or(&mut [][..]));
+        let (mut enn, mut ett) = ([0.0; CH], [0.0; CH]);
         localise(&dirs.nn, &eh, k0, len, &mut enn);
         localise(&dirs.tt, &eh, k0, len, &mut ett);
         let (mut snn, mut stt, mut sww) = ([0.0; CH], [0.0; CH], [0.0; CH]);
-        hex_pass(&m.hc, fa, l1, l2, k0, len, buf, &enn, &ett, &dirs.weight, &mut snn, &mut stt, &mut acc);
+        let w = &dirs.weight[k0..k0 + len];
+        hex_pass(&m.hc, len, &inp_a, &l1, &l2, &enn, &ett, w, &mut out[0..6], &mut snn, &mut stt, &mut acc);
         if full {
+            let mut eww = [0.0; CH];
             localise(&dirs.ww, &eh, k0, len, &mut eww);
-            hex_pass(&m.hc, fb, l1, l3, k0, len, buf, &enn, &eww, &dirs.weight, &mut snn, &mut sww, &mut acc);
+            hex_pass(&m.hc, len, &inp_b, &l1, &l3, &enn, &eww, w, &mut out[6..12], &mut snn, &mut sww, &mut acc);
             accumulate(&dirs.ww, k0, len, &sww, &mut acc);
-            let d3 = &mut buf[l3 + k0..l3 + k0 + len];
+            let o3 = &mut out[f_l3];
             for j in 0..len {
-                d3[j] += d3[j] * eww[j];
+                o3[j] = l3[j].mul_add(eww[j], l3[j]);
             }
         }
         accumulate(&dirs.nn, k0, len, &snn, &mut acc);
         accumulate(&dirs.tt, k0, len, &stt, &mut acc);
-        for (off, ee) in [(l1, &enn), (l2, &ett)] {
-            let d = &mut buf[off + k0..off + k0 + len];
+        for (f, l, ee) in [(f_l1, &l1, &enn), (f_l2, &l2, &ett)] {
+            let o = &mut out[f];
             for j in 0..len {
-                d[j] += d[j] * ee[j];
+                o[j] = l[j].mul_add(ee[j], l[j]);
             }
         }
         k0 += len;
+    }
+    // Point-level values (J0) past the frame fields.
+    if let Src::Other(s) = src {
+        let n = nfields * nf;
+        buf[n..].copy_from_slice(&s[n..]);
     }
     // A-only: the contribution of A is doubled (§7.3); fractions count A and B together.
     if full {
@@ -186,19 +264,32 @@ fn update_impl(m: &H3d, de: &Sym3, buf: &mut [f64]) -> PointSums {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn update_avx2(m: &H3d, de: &Sym3, buf: &mut [f64]) -> PointSums {
-    update_impl(m, de, buf)
+#[target_feature(enable = "avx2,fma")]
+unsafe fn update_avx2(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
+    update_impl(m, de, src, buf)
 }
 
-/// One increment of one point's state, in place (`buf` has `layout.len()` values).
-pub fn update_point(m: &H3d, de: &Sym3, buf: &mut [f64]) -> PointSums {
+/// One increment of one point: old values from `src`, new values into `buf`
+/// (`layout.len()` values each).
+pub fn update_point(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { update_avx2(m, de, buf) };
+        if m.simd >= 1 {
+            // SAFETY: the CPU supports AVX2 and FMA (checked at construction).
+            return unsafe { update_avx2(m, de, src, buf) };
         }
     }
-    update_impl(m, de, buf)
+    update_impl(m, de, src, buf)
+}
+
+/// SIMD level of this CPU: 1 = AVX2 + FMA, 0 = baseline. (An AVX-512 build of the same loop was
+/// measured 25 % slower than AVX2 on the project machine, so it is not offered.)
+pub fn detect_simd() -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return 1;
+        }
+    }
+    0
 }

@@ -1,14 +1,20 @@
-//! Layout of one point's state: one flat `f64` slice, struct-of-arrays by field
-//! (`3dh-model.md` §12, "State variables per frame").
+//! Layout of one point's state: one flat `f64` slice, struct-of-arrays by field within blocks
+//! of [`CH`] frames (`3dh-model.md` §12, "State variables per frame").
 //!
-//! A-only (default), 8 fields × nf: `[d1][d2][cos α1][sin α1][T1][collapsed][l1][l2]`, then
-//! the point value J0. Full A+B, 15 fields × nf: `[d1][d2][cos α1][sin α1][T1][collapsedA]
-//! [d3][d4][cos α2][sin α2][T3][collapsedB][l1][l2][l3]`, then J0. `[f]` is one array of nf
-//! values (frame k at `f·nf + k`). N1 = kn (D − d1)⁺ and N2 = kn (D − d2)⁺ are recomputed.
+//! A-only (default), 8 fields: `[d1][d2][cos α1][sin α1][T1][collapsed][l1][l2]`; full A+B,
+//! 15 fields: `[d1][d2][cos α1][sin α1][T1][collapsedA][d3][d4][cos α2][sin α2][T3]
+//! [collapsedB][l1][l2][l3]`. The frames are cut into blocks of CH = 32 (the last one may be
+//! shorter); block b holds, for its `len` frames, field 0 × len, field 1 × len, …, so the
+//! values of one field are contiguous within a block (vectorised loop) and the kernel walks
+//! the point's state strictly sequentially (one read stream and one write stream; the plain
+//! `[field × nf]` layout was 5× slower out of cache on the project machine because its 16
+//! strided streams defeated the prefetcher). After the blocks: the point value J0.
+//! N1 = kn (D − d1)⁺ and N2 = kn (D − d2)⁺ are recomputed, not stored.
 //!
 //! J0 is the Jacobian of the initial state relative to the virgin state (set by the initial
 //! state functions); the host's `jacobian` (ρ_init/ρ) multiplies it: V = Ṽ0 · J0 · J (§7.2).
 
+use super::kernel::CH;
 use super::params::Storage;
 
 /// Field indices and offsets of a point's state.
@@ -45,26 +51,20 @@ impl Layout {
     pub fn frames_len(&self) -> usize {
         self.nfields() * self.nf
     }
-    /// Offset of hexagon field `i` (0–5 for A, 6–11 for B in full storage).
+    /// Index of field `f` of frame `k`.
     #[inline]
-    pub fn off(&self, i: usize) -> usize {
-        i * self.nf
+    pub fn idx(&self, f: usize, k: usize) -> usize {
+        let k0 = k - k % CH;
+        let len = CH.min(self.nf - k0);
+        k0 * self.nfields() + f * len + (k - k0)
     }
+    /// Field index of l1 (l2 = l1 + 1, l3 = l1 + 2 in full storage).
     #[inline]
-    pub fn l1(&self) -> usize {
-        self.off(match self.storage {
+    pub fn f_l1(&self) -> usize {
+        match self.storage {
             Storage::AOnly => 6,
             Storage::Full => 12,
-        })
-    }
-    #[inline]
-    pub fn l2(&self) -> usize {
-        self.l1() + self.nf
-    }
-    /// Offset of l3 (full storage only; equals l2 + nf).
-    #[inline]
-    pub fn l3(&self) -> usize {
-        self.l2() + self.nf
+        }
     }
     #[inline]
     pub fn j0(&self) -> usize {

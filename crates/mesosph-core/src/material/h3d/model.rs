@@ -6,7 +6,7 @@
 use super::directions::Directions;
 use super::hexagon::{love_weber, Hex, HexConsts};
 use super::initial::IsoTable;
-use super::kernel::{update_point, PointSums};
+use super::kernel::{detect_simd, update_point, PointSums, Src};
 use super::layout::{Layout, F_C, F_COL, F_D, F_E, F_S, F_T, HEX_B};
 use super::params::{H3dParams, Storage};
 use crate::material::{Constitutive, MaterialError, Objectivity};
@@ -32,6 +32,11 @@ pub struct H3d {
     /// Normalised small-strain moduli K·D/kn, G·D/kn (§9.2).
     pub k_hat: f64,
     pub g_hat: f64,
+    /// SIMD variant of the frame loop (1 AVX2, 0 baseline); both give the same
+    /// bits. Detected at construction; [`H3d::with_simd`] lowers it (tests, benches).
+    pub simd: u8,
+    /// Software prefetch of the next block of frames in the kernel (on by default).
+    pub prefetch: bool,
 }
 
 impl H3d {
@@ -55,11 +60,17 @@ impl H3d {
         let l1_0 = dg * (1.0 + 2.0 * a0.cos());
         let l2_0 = 2.0 * dg * a0.sin();
         let iso = IsoTable::build(&hc, a0, v0, l1_0, l2_0, params.iso_strain_step, params.iso_table_p_max);
-        let mut m = H3d { params, dirs, hc, layout, v0, l1_0, l2_0, iso, k_hat: 0.0, g_hat: 0.0 };
+        let mut m = H3d { params, dirs, hc, layout, v0, l1_0, l2_0, iso, k_hat: 0.0, g_hat: 0.0, simd: detect_simd(), prefetch: true };
         let (k, g) = super::initial::probe_moduli(&m);
         m.k_hat = k * dg / m.params.kn;
         m.g_hat = g * dg / m.params.kn;
         Ok(m)
+    }
+
+    /// The same model with the SIMD level capped at `level` (0 baseline, 1 AVX2).
+    pub fn with_simd(mut self, level: u8) -> H3d {
+        self.simd = self.simd.min(level);
+        self
     }
 
     /// Values per point of the state buffer.
@@ -75,47 +86,56 @@ impl H3d {
 
     /// Give every frame the same hexagon state(s) and lengths (an isotropic state, A ≡ B).
     pub fn set_uniform(&self, st: &mut [f64], h: &Hex, l1: f64, l2: f64, j0: f64) {
-        let nf = self.layout.nf;
-        let nb = if self.layout.storage == Storage::Full { 2 } else { 1 };
-        for b in 0..nb {
-            let o = b * HEX_B;
-            for (f, v) in [(F_D, h.d), (F_E, h.e), (F_C, h.c), (F_S, h.s), (F_T, h.t), (F_COL, h.col)] {
-                st[self.layout.off(o + f)..][..nf].fill(v);
+        let lay = &self.layout;
+        let nb = if lay.storage == Storage::Full { 2 } else { 1 };
+        let fl = lay.f_l1();
+        for k in 0..lay.nf {
+            for b in 0..nb {
+                let o = b * HEX_B;
+                for (f, v) in [(F_D, h.d), (F_E, h.e), (F_C, h.c), (F_S, h.s), (F_T, h.t), (F_COL, h.col)] {
+                    st[lay.idx(o + f, k)] = v;
+                }
+            }
+            st[lay.idx(fl, k)] = l1;
+            st[lay.idx(fl + 1, k)] = l2;
+            if lay.storage == Storage::Full {
+                st[lay.idx(fl + 2, k)] = l2;
             }
         }
-        st[self.layout.l1()..][..nf].fill(l1);
-        st[self.layout.l2()..][..nf].fill(l2);
-        if self.layout.storage == Storage::Full {
-            st[self.layout.l3()..][..nf].fill(l2);
-        }
-        st[self.layout.j0()] = j0;
+        st[lay.j0()] = j0;
     }
 
     /// Hexagon A (b = 0) or B (b = 1, full storage) of frame k.
     pub fn hex(&self, st: &[f64], k: usize, b: usize) -> Hex {
         let o = b * HEX_B;
-        let g = |f: usize| st[self.layout.off(o + f) + k];
+        let g = |f: usize| st[self.layout.idx(o + f, k)];
         Hex { d: g(F_D), e: g(F_E), c: g(F_C), s: g(F_S), t: g(F_T), col: g(F_COL) }
     }
 
     /// Lengths (l1, l2, l3) of frame k (l3 = NaN with A-only storage).
     pub fn lengths(&self, st: &[f64], k: usize) -> (f64, f64, f64) {
-        let l3 = if self.layout.storage == Storage::Full { st[self.layout.l3() + k] } else { f64::NAN };
-        (st[self.layout.l1() + k], st[self.layout.l2() + k], l3)
+        let fl = self.layout.f_l1();
+        let l3 = if self.layout.storage == Storage::Full { st[self.layout.idx(fl + 2, k)] } else { f64::NAN };
+        (st[self.layout.idx(fl, k)], st[self.layout.idx(fl + 1, k)], l3)
     }
 
     /// One increment δε (tension positive, tensor shear) of one point's state, in place,
     /// sub-stepped when max |δε_ii| > 10⁻⁴ (§13). Returns the sums of the last sub-step.
     pub fn step(&self, de: &Sym3, st: &mut [f64]) -> PointSums {
+        self.step_from(de, None, st)
+    }
+
+    /// As [`H3d::step`], reading the old state from `old` (if given) and writing `st`.
+    pub fn step_from(&self, de: &Sym3, old: Option<&[f64]>, st: &mut [f64]) -> PointSums {
         let m = de.0[0].abs().max(de.0[1].abs()).max(de.0[2].abs());
         let nsub = if m > SUBSTEP_STRAIN { (m / SUBSTEP_STRAIN).ceil() as usize } else { 1 };
-        if nsub == 1 {
-            return update_point(self, de, st);
-        }
-        let d = *de * (1.0 / nsub as f64);
-        let mut r = PointSums::default();
-        for _ in 0..nsub {
-            r = update_point(self, &d, st);
+        let d = if nsub == 1 { *de } else { *de * (1.0 / nsub as f64) };
+        let mut r = match old {
+            Some(o) => update_point(self, &d, Src::Other(o), st),
+            None => update_point(self, &d, Src::InPlace, st),
+        };
+        for _ in 1..nsub {
+            r = update_point(self, &d, Src::InPlace, st);
         }
         r
     }
@@ -216,8 +236,7 @@ impl Constitutive for H3d {
         state_new: &mut [f64],
         diag: &mut [f64],
     ) -> Sym3 {
-        state_new.copy_from_slice(state_old);
-        let r = self.step(dstrain, state_new);
+        let r = self.step_from(dstrain, Some(state_old), state_new);
         if diag.len() >= 3 {
             diag[0] = r.slide;
             diag[1] = r.open;
