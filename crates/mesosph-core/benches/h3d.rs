@@ -43,6 +43,36 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+    // The machine is shared: also report the CPU time the update actually got (sum over the
+    // process's threads from /proc/self/task/*/schedstat), i.e. the throughput per busy core.
+    let cpu = || -> f64 {
+        std::fs::read_dir("/proc/self/task")
+            .map(|d| {
+                d.filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok())
+                    .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+                    .sum()
+            })
+            .unwrap_or(f64::NAN)
+    };
+    let reps = 10;
+    let (t0, c0) = (std::time::Instant::now(), cpu());
+    for _ in 0..reps {
+        new.par_chunks_mut(n).zip(old.par_chunks(n)).zip(stress.par_iter_mut().zip(diag.par_chunks_mut(3))).zip(de.par_iter()).for_each(
+            |(((sn, so), (s, d)), e)| {
+                *s = m.update(&Sym3::ZERO, e, 1.0, so, sn, d);
+            },
+        );
+    }
+    let (wall, cpu_s) = (t0.elapsed().as_secs_f64(), (cpu() - c0) * 1e-9);
+    let fu = (reps * NP * m.dirs.nf) as f64;
+    let th = rayon::current_num_threads();
+    println!(
+        "h3d: {th} thread(s): {:.3e} frame-updates/s wall, {:.3e} per busy core-second (×{th} = {:.3e}), load {}",
+        fu / wall,
+        fu / cpu_s,
+        fu / cpu_s * th as f64,
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+    );
 }
 
 criterion_group!(benches, bench);

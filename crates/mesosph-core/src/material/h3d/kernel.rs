@@ -72,9 +72,9 @@ pub enum Src<'a> {
 fn hex_pass(
     hc: &HexConsts,
     len: usize,
-    inp: &[[f64; CH]; 6],
-    l1: &[f64; CH],
-    lq: &[f64; CH],
+    inp: [&[f64]; 6],
+    l1: &[f64],
+    lq: &[f64],
     enn: &[f64; CH],
     eqq: &[f64; CH],
     w: &[f64],
@@ -86,6 +86,8 @@ fn hex_pass(
     let [od, oe, oc, os, ot, ocol] = out else { unreachable!() };
     let (od, oe, oc, os, ot, ocol) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut os[..len], &mut ot[..len], &mut ocol[..len]);
     let w = &w[..len];
+    let inp: [&[f64]; 6] = std::array::from_fn(|f| &inp[f][..len]);
+    let (l1, lq) = (&l1[..len], &lq[..len]);
     // Two loops (predictor, corrector): two short dependency chains instead of one long one.
     let mut code = [0.0; CH];
     for j in 0..len {
@@ -200,27 +202,28 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
                 prefetch(pb.wrapping_add(total), nlen);
             }
         }
-        // Old values of this chunk.
-        let mut inp_a = [[0.0; CH]; 6];
-        let mut inp_b = [[0.0; CH]; 6];
-        let (mut l1, mut l2, mut l3) = ([0.0; CH], [0.0; CH], [0.0; CH]);
-        {
-            let s: &[f64] = match src {
-                Src::Other(s) => s,
-                Src::InPlace => buf,
-            };
-            for f in 0..6 {
-                load(s, base, f, len, &mut inp_a[f]);
-                if full {
-                    load(s, base, HEX_B + f, len, &mut inp_b[f]);
+        // Old values of this chunk: slices of the old buffer, or local copies when the
+        // update is in place (sub-steps).
+        let mut copy = [[0.0; CH]; 15];
+        let blk: &[f64] = match src {
+            Src::Other(s) => &s[base..base + nfields * len],
+            Src::InPlace => {
+                for f in 0..nfields {
+                    load(buf, base, f, len, &mut copy[f]);
                 }
+                &[]
             }
-            load(s, base, f_l1, len, &mut l1);
-            load(s, base, f_l2, len, &mut l2);
-            if full {
-                load(s, base, f_l3, len, &mut l3);
+        };
+        let field = |f: usize| -> &[f64] {
+            match src {
+                Src::Other(_) => &blk[f * len..(f + 1) * len],
+                Src::InPlace => &copy[f][..len],
             }
-        }
+        };
+        let inp_a: [&[f64]; 6] = std::array::from_fn(field);
+        let inp_b: [&[f64]; 6] = std::array::from_fn(|f| if full { field(HEX_B + f) } else { &[][..] });
+        let (l1, l2) = (field(f_l1), field(f_l2));
+        let l3 = if full { field(f_l3) } else { &[][..] };
         // Field slices of the new buffer, restricted to this chunk.
         let mut it = buf[base..base + nfields * len].chunks_exact_mut(len);
         let mut out: [&mut [f64]; 15] = std::array::from_fn(|_| it.next().unwrap_or(&mut [][..]));
@@ -229,11 +232,11 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
         localise(&dirs.tt, &eh, k0, len, &mut ett);
         let (mut snn, mut stt, mut sww) = ([0.0; CH], [0.0; CH], [0.0; CH]);
         let w = &dirs.weight[k0..k0 + len];
-        hex_pass(&m.hc, len, &inp_a, &l1, &l2, &enn, &ett, w, &mut out[0..6], &mut snn, &mut stt, &mut acc);
+        hex_pass(&m.hc, len, inp_a, l1, l2, &enn, &ett, w, &mut out[0..6], &mut snn, &mut stt, &mut acc);
         if full {
             let mut eww = [0.0; CH];
             localise(&dirs.ww, &eh, k0, len, &mut eww);
-            hex_pass(&m.hc, len, &inp_b, &l1, &l3, &enn, &eww, w, &mut out[6..12], &mut snn, &mut sww, &mut acc);
+            hex_pass(&m.hc, len, inp_b, l1, l3, &enn, &eww, w, &mut out[6..12], &mut snn, &mut sww, &mut acc);
             accumulate(&dirs.ww, k0, len, &sww, &mut acc);
             let o3 = &mut out[f_l3];
             for j in 0..len {
@@ -242,7 +245,7 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
         }
         accumulate(&dirs.nn, k0, len, &snn, &mut acc);
         accumulate(&dirs.tt, k0, len, &stt, &mut acc);
-        for (f, l, ee) in [(f_l1, &l1, &enn), (f_l2, &l2, &ett)] {
+        for (f, l, ee) in [(f_l1, l1, &enn), (f_l2, l2, &ett)] {
             let o = &mut out[f];
             for j in 0..len {
                 o[j] = l[j].mul_add(ee[j], l[j]);
