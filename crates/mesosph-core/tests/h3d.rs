@@ -586,7 +586,7 @@ fn substepping_matches_small_steps() {
     assert!((sa - sb).norm() < 1e-10 * sb.norm(), "{:e}", (sa - sb).norm() / sb.norm());
     assert!((0.0..=1.0).contains(&d[0]) && (0.0..=1.0).contains(&d[1]), "fractions {d:?}");
     assert_eq!(m.objectivity(), mesosph_core::material::Objectivity::Corotational);
-    assert_eq!(m.state_len(), 8 * 128 + 1);
+    assert_eq!(m.state_len(), 6 * 128 + 1);
 }
 
 #[test]

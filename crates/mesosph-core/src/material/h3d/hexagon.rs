@@ -4,11 +4,12 @@
 //!
 //! The step is **branch-free** (every `if` is a select on floats), so the frame loop in
 //! `kernel.rs` vectorises. The state keeps (cos α, sin α) instead of α, advanced by the exact
-//! rotation by δα with a series for cos δα, sin δα (error δα⁶/720, below 10⁻²⁷ for the
-//! |δα| ≲ 10⁻⁴ of sub-stepped increments, ≈1.4·10⁻¹⁵ at δα = 10⁻²) and renormalised by one
-//! Newton step of 1/√(c² + s²), so no trigonometry is evaluated per frame. α itself is
-//! `atan2(s, c)`. N1 = kn (D − d)⁺ and N2 = kn (D − e)⁺ are not stored (§12, "minimal
+//! rotation by δα, cos(α + δα) = cos α cos δα − sin α sin δα, with series for cos δα and
+//! sin δα (truncation δα⁸/8! and δα⁷/7!, below 10⁻²⁸ for the |δα| ≲ 10⁻⁴ of sub-stepped
+//! increments, ≈ 2·10⁻¹⁸ at δα = 10⁻²), so no trigonometry is evaluated per frame. α itself
+//! is `atan2(s, c)`. N1 = kn (D − d)⁺ and N2 = kn (D − e)⁺ are not stored (§12, "minimal
 //! storage"); the spec's update sets them this way after every step anyway.
+//! Only cos α is stored (layout.rs); sin α = √(1 − cos²α) is exact on 45° ≤ α ≤ 90°.
 
 /// Constants of the hexagon step (shared by all frames).
 #[derive(Clone, Copy, Debug)]
@@ -166,11 +167,9 @@ pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex
     let a2 = da * da;
     let cd = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0)));
     let sd = da * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0)));
-    let c_r = c * cd - s * sd;
-    let s_r = s * cd + c * sd;
-    let rn = 1.5 - 0.5 * (c_r * c_r + s_r * s_r);
-    let c_new = c_r * rn;
-    let s_new = s_r * rn;
+    // cos(α + δα); sin α follows as √(1 − cos²α) (α ∈ [45°, 90°], see layout.rs).
+    let c_new = c * cd - s * sd;
+    let s_new = (1.0 - c_new * c_new).max(0.0).sqrt();
     let n_new = k.kn * (k.dg - d_new).max(0.0);
     let t_slide = sel(k.keep_c != 0.0, xi * k.mu * n_new, t - a1 * dd);
     let t_el = t + kt1 * d * da;

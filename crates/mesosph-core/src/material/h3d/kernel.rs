@@ -14,7 +14,7 @@
 //! AVX2/FMA).
 
 use super::hexagon::{hex_correct, hex_predict, Hex, HexConsts};
-use super::layout::HEX_B;
+use super::layout::{decode_c, encode_c, HEX_B, HEX_FIELDS};
 use super::model::H3d;
 use super::params::Storage;
 use crate::math::Sym3;
@@ -72,7 +72,7 @@ pub enum Src<'a> {
 fn hex_pass(
     hc: &HexConsts,
     len: usize,
-    inp: [&[f64]; 6],
+    inp: [&[f64]; HEX_FIELDS],
     l1: &[f64],
     lq: &[f64],
     enn: &[f64; CH],
@@ -83,26 +83,27 @@ fn hex_pass(
     sqq: &mut [f64; CH],
     acc: &mut Acc,
 ) {
-    let [od, oe, oc, os, ot, ocol] = out else { unreachable!() };
-    let (od, oe, oc, os, ot, ocol) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut os[..len], &mut ot[..len], &mut ocol[..len]);
+    let [od, oe, oc, ot] = out else { unreachable!() };
+    let (od, oe, oc, ot) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut ot[..len]);
     let w = &w[..len];
-    let inp: [&[f64]; 6] = std::array::from_fn(|f| &inp[f][..len]);
+    let inp: [&[f64]; HEX_FIELDS] = std::array::from_fn(|f| &inp[f][..len]);
+    let hex = |j: usize| {
+        let (c, s, col) = decode_c(inp[2][j]);
+        Hex { d: inp[0][j], e: inp[1][j], c, s, t: inp[3][j], col }
+    };
     let (l1, lq) = (&l1[..len], &lq[..len]);
     // Two loops (predictor, corrector): two short dependency chains instead of one long one.
     let mut code = [0.0; CH];
     for j in 0..len {
-        let h = Hex { d: inp[0][j], e: inp[1][j], c: inp[2][j], s: inp[3][j], t: inp[4][j], col: inp[5][j] };
-        code[j] = hex_predict(hc, h, l1[j] * enn[j], lq[j] * eqq[j]);
+        code[j] = hex_predict(hc, hex(j), l1[j] * enn[j], lq[j] * eqq[j]);
     }
     for j in 0..len {
-        let h = Hex { d: inp[0][j], e: inp[1][j], c: inp[2][j], s: inp[3][j], t: inp[4][j], col: inp[5][j] };
+        let h = hex(j);
         let (hn, o) = hex_correct(hc, h, l1[j] * enn[j], lq[j] * eqq[j], code[j]);
         od[j] = hn.d;
         oe[j] = hn.e;
-        oc[j] = hn.c;
-        os[j] = hn.s;
+        oc[j] = encode_c(hn.c, hn.col);
         ot[j] = hn.t;
-        ocol[j] = hn.col;
         snn[j] = w[j].mul_add(o.snn, snn[j]);
         sqq[j] = w[j] * o.stt;
         acc.slide[j] = w[j].mul_add(o.slide, acc.slide[j]);
@@ -204,7 +205,7 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
         }
         // Old values of this chunk: slices of the old buffer, or local copies when the
         // update is in place (sub-steps).
-        let mut copy = [[0.0; CH]; 15];
+        let mut copy = [[0.0; CH]; 11];
         let blk: &[f64] = match src {
             Src::Other(s) => &s[base..base + nfields * len],
             Src::InPlace => {
@@ -220,23 +221,23 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
                 Src::InPlace => &copy[f][..len],
             }
         };
-        let inp_a: [&[f64]; 6] = std::array::from_fn(field);
-        let inp_b: [&[f64]; 6] = std::array::from_fn(|f| if full { field(HEX_B + f) } else { &[][..] });
+        let inp_a: [&[f64]; HEX_FIELDS] = std::array::from_fn(field);
+        let inp_b: [&[f64]; HEX_FIELDS] = std::array::from_fn(|f| if full { field(HEX_B + f) } else { &[][..] });
         let (l1, l2) = (field(f_l1), field(f_l2));
         let l3 = if full { field(f_l3) } else { &[][..] };
         // Field slices of the new buffer, restricted to this chunk.
         let mut it = buf[base..base + nfields * len].chunks_exact_mut(len);
-        let mut out: [&mut [f64]; 15] = std::array::from_fn(|_| it.next().unwrap_or(&mut [][..]));
+        let mut out: [&mut [f64]; 11] = std::array::from_fn(|_| it.next().unwrap_or(&mut [][..]));
         let (mut enn, mut ett) = ([0.0; CH], [0.0; CH]);
         localise(&dirs.nn, &eh, k0, len, &mut enn);
         localise(&dirs.tt, &eh, k0, len, &mut ett);
         let (mut snn, mut stt, mut sww) = ([0.0; CH], [0.0; CH], [0.0; CH]);
         let w = &dirs.weight[k0..k0 + len];
-        hex_pass(&m.hc, len, inp_a, l1, l2, &enn, &ett, w, &mut out[0..6], &mut snn, &mut stt, &mut acc);
+        hex_pass(&m.hc, len, inp_a, l1, l2, &enn, &ett, w, &mut out[0..HEX_FIELDS], &mut snn, &mut stt, &mut acc);
         if full {
             let mut eww = [0.0; CH];
             localise(&dirs.ww, &eh, k0, len, &mut eww);
-            hex_pass(&m.hc, len, inp_b, l1, l3, &enn, &eww, w, &mut out[6..12], &mut snn, &mut sww, &mut acc);
+            hex_pass(&m.hc, len, inp_b, l1, l3, &enn, &eww, w, &mut out[HEX_B..HEX_B + HEX_FIELDS], &mut snn, &mut sww, &mut acc);
             accumulate(&dirs.ww, k0, len, &sww, &mut acc);
             let o3 = &mut out[f_l3];
             for j in 0..len {

@@ -1,9 +1,11 @@
 //! Layout of one point's state: one flat `f64` slice, struct-of-arrays by field within blocks
 //! of [`CH`] frames (`3dh-model.md` §12, "State variables per frame").
 //!
-//! A-only (default), 8 fields: `[d1][d2][cos α1][sin α1][T1][collapsed][l1][l2]`; full A+B,
-//! 15 fields: `[d1][d2][cos α1][sin α1][T1][collapsedA][d3][d4][cos α2][sin α2][T3]
-//! [collapsedB][l1][l2][l3]`. The frames are cut into blocks of CH = 32 (the last one may be
+//! A-only (default), 6 fields: `[d1][d2][ĉ1][T1][l1][l2]`; full A+B, 11 fields:
+//! `[d1][d2][ĉ1][T1][d3][d4][ĉ2][T3][l1][l2][l3]` (the minimal storage of §12, with cos α in
+//! place of α). ĉ = cos α for a live hexagon and cos α + 4 for a collapsed (frozen) one
+//! ([`encode_c`]); sin α = √(1 − cos²α) is exact on the admissible range 45° ≤ α ≤ 90°
+//! (sin α ≥ 1/√2), which the collapse rule enforces (§6). The frames are cut into blocks of CH = 32 (the last one may be
 //! shorter); block b holds, for its `len` frames, field 0 × len, field 1 × len, …, so the
 //! values of one field are contiguous within a block (vectorised loop) and the kernel walks
 //! the point's state strictly sequentially (one read stream and one write stream; the plain
@@ -28,17 +30,34 @@ pub struct Layout {
 pub const F_D: usize = 0;
 pub const F_E: usize = 1;
 pub const F_C: usize = 2;
-pub const F_S: usize = 3;
-pub const F_T: usize = 4;
-pub const F_COL: usize = 5;
-pub const HEX_B: usize = 6;
+pub const F_T: usize = 3;
+pub const HEX_B: usize = 4;
+/// Stored fields per hexagon.
+pub const HEX_FIELDS: usize = 4;
+
+/// Offset of the collapse code in the stored cos α (live: ĉ = c ∈ [0, 1/√2]).
+const COL_SHIFT: f64 = 4.0;
+
+/// Stored ĉ of a hexagon with cos α = c and collapse flag `col` (0 or 1).
+#[inline(always)]
+pub fn encode_c(c: f64, col: f64) -> f64 {
+    c + COL_SHIFT * col
+}
+
+/// (cos α, sin α, collapsed) from the stored ĉ.
+#[inline(always)]
+pub fn decode_c(cs: f64) -> (f64, f64, f64) {
+    let col = if cs > 0.5 * COL_SHIFT { 1.0 } else { 0.0 };
+    let c = cs - COL_SHIFT * col;
+    (c, (1.0 - c * c).max(0.0).sqrt(), col)
+}
 
 impl Layout {
     /// Number of per-frame fields.
     pub fn nfields(&self) -> usize {
         match self.storage {
-            Storage::AOnly => 8,
-            Storage::Full => 15,
+            Storage::AOnly => 6,
+            Storage::Full => 11,
         }
     }
     /// Values per point: fields × nf + 1 (J0).
@@ -62,8 +81,8 @@ impl Layout {
     #[inline]
     pub fn f_l1(&self) -> usize {
         match self.storage {
-            Storage::AOnly => 6,
-            Storage::Full => 12,
+            Storage::AOnly => 4,
+            Storage::Full => 8,
         }
     }
     #[inline]

@@ -7,7 +7,7 @@ use super::directions::Directions;
 use super::hexagon::{love_weber, Hex, HexConsts};
 use super::initial::IsoTable;
 use super::kernel::{detect_simd, update_point, PointSums, Src};
-use super::layout::{Layout, F_C, F_COL, F_D, F_E, F_S, F_T, HEX_B};
+use super::layout::{decode_c, encode_c, Layout, F_C, F_D, F_E, F_T, HEX_B};
 use super::params::{H3dParams, Storage};
 use crate::material::{Constitutive, MaterialError, Objectivity};
 use crate::math::Sym3;
@@ -92,7 +92,7 @@ impl H3d {
         for k in 0..lay.nf {
             for b in 0..nb {
                 let o = b * HEX_B;
-                for (f, v) in [(F_D, h.d), (F_E, h.e), (F_C, h.c), (F_S, h.s), (F_T, h.t), (F_COL, h.col)] {
+                for (f, v) in [(F_D, h.d), (F_E, h.e), (F_C, encode_c(h.c, h.col)), (F_T, h.t)] {
                     st[lay.idx(o + f, k)] = v;
                 }
             }
@@ -109,7 +109,8 @@ impl H3d {
     pub fn hex(&self, st: &[f64], k: usize, b: usize) -> Hex {
         let o = b * HEX_B;
         let g = |f: usize| st[self.layout.idx(o + f, k)];
-        Hex { d: g(F_D), e: g(F_E), c: g(F_C), s: g(F_S), t: g(F_T), col: g(F_COL) }
+        let (c, s, col) = decode_c(g(F_C));
+        Hex { d: g(F_D), e: g(F_E), c, s, t: g(F_T), col }
     }
 
     /// Lengths (l1, l2, l3) of frame k (l3 = NaN with A-only storage).
