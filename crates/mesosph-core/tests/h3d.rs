@@ -39,7 +39,7 @@ fn e0_table_item1() {
     for (a, e) in table {
         assert!((void_ratio_e0(a) - e).abs() < 1e-3, "e0({a}) = {}", void_ratio_e0(a));
         // Expanded form of the seed's Eq. (17).
-        let c = (a as f64).to_radians().cos();
+        let c = a.to_radians().cos();
         let pi = std::f64::consts::PI;
         let e17 = -4.0 / pi * c.powi(3) - 6.0 / pi * c * c + 4.0 / pi * c + 6.0 / pi - 1.0;
         assert!((void_ratio_e0(a) - e17).abs() < 1e-14);

@@ -326,7 +326,8 @@ fn lateral_secant<M: Constitutive + ?Sized>(pt: &mut Point<M>, da: f64, p0: f64,
         }
         let mut xn = if gb != ga { xb - gb * (xb - xa) / (gb - ga) } else { f64::NAN };
         if let Some((lo, hi)) = bracket {
-            if !lo.is_nan() && !hi.is_nan() && (!(xn > lo.min(hi) && xn < lo.max(hi)) || iters > 20) {
+            let inside = xn > lo.min(hi) && xn < lo.max(hi); // false for NaN
+            if !lo.is_nan() && !hi.is_nan() && (!inside || iters > 20) {
                 xn = 0.5 * (lo + hi);
             }
         }

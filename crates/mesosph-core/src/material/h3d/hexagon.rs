@@ -82,6 +82,7 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 /// and right-hand side (δl1, δl2, b3): returns (δd1, δd2, δα1, |D|). With the adjugate
 /// columns b×r, r×a, a×b: |D| = 2dc r1 − 4d r2 − 2s r3.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn solve3(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f64, b3: f64) -> (f64, f64, f64, f64) {
     let dc2 = 2.0 * d * c;
     let ds2 = 2.0 * d * s;

@@ -1,6 +1,7 @@
 //! Initial states (`3dh-model.md` §8): the isotropic incremental path (tabulated, one hexagon
 //! suffices since every frame has the same state on it), the analytic isotropic alternative of
 //! §8.1, and the oedometric (K0) path of §8.2. Also the small-strain moduli probe (§9.2).
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` is meant: it is also true for NaN
 
 use super::hexagon::{hex_step, Hex, HexConsts};
 use super::model::H3d;
