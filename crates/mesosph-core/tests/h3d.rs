@@ -150,7 +150,7 @@ fn gauss_solve(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
 fn stiffness_and_determinant_item3() {
     let mut worst: f64 = 0.0;
     for g2 in [0.0, 1.0] {
-        let k = HexConsts { kn: 1e4, kt: 5e3, mu: 0.5, dg: 1e-3, g2, keep_c: 1.0 };
+        let k = HexConsts::new(1e4, 5e3, 0.5, 1e-3, g2, 1.0);
         for (alpha, ov, tr) in [(60.0f64, 5e-3, 0.06), (50.0, 2e-3, -0.3), (72.0, 8e-3, 0.45), (47.0, 1e-2, 0.0)] {
             let a = alpha.to_radians();
             let d = 1e-3 * (1.0 - ov);
@@ -592,7 +592,7 @@ fn substepping_matches_small_steps() {
 #[test]
 fn sliding_corrector_lands_on_the_cone() {
     // With C kept, a sliding step ends exactly on T = ξ μ N (§5.4).
-    let k = HexConsts { kn: 1e4, kt: 5e3, mu: 30f64.to_radians().tan(), dg: 1e-3, g2: 0.0, keep_c: 1.0 };
+    let k = HexConsts::new(1e4, 5e3, 30f64.to_radians().tan(), 1e-3, 0.0, 1.0);
     let mut h = Hex { d: 0.995e-3, e: 0.996e-3, c: 60f64.to_radians().cos(), s: 60f64.to_radians().sin(), t: 0.0, col: 0.0 };
     let mut slid = 0;
     for _ in 0..400 {
@@ -604,4 +604,36 @@ fn sliding_corrector_lands_on_the_cone() {
         }
     }
     assert!(slid > 0);
+}
+
+// ---- configurable variants of §6 (A5) and §7.2 (A4) ----
+#[test]
+fn contact_loss_and_volume_variants() {
+    let spec = ElementTestSpec::new(TestKind::Triaxial, 1e5, 0.2, 2e-5);
+    let run = |cl: ContactLoss| {
+        let m = H3d::new(H3dParams { contact_loss: cl, ..params(30.0, 60.0, 0, [12, 6, 6]) }).unwrap();
+        run_element_test(&m, &spec).unwrap()
+    };
+    let (a, b, t) = (run(ContactLoss::SpringsOff), run(ContactLoss::KeepSprings), run(ContactLoss::Tension));
+    let qmax = |c: &mesosph_core::material::element_test::Curve| c.rows.iter().map(|r| r.q_over_p).fold(0.0, f64::max);
+    println!("max q/p to 20 %: springs off {:.3}, keep springs {:.3}, tension {:.3}", qmax(&a), qmax(&b), qmax(&t));
+    // Before contacts open (εa < 1 % here) the three rules differ only through the first
+    // isotropic increment (at the virgin state d = D: open under the default rule).
+    for k in 0..9 {
+        assert!((a.rows[k].q_over_p - b.rows[k].q_over_p).abs() < 1e-5 && (a.rows[k].q_over_p - t.rows[k].q_over_p).abs() < 1e-5);
+    }
+    // Tension allowed gives a cohesion-like strength (A5: q/p ≈ 2.8), above the default.
+    assert!(qmax(&t) > 1.5 * qmax(&a), "tension {} vs default {}", qmax(&t), qmax(&a));
+    // V = Σ w Ṽ_k(current) differs from Ṽ0·J by terms of the order of the overlaps (§7.2).
+    let v = H3d::new(H3dParams { volume: Volume::Current, ..params(30.0, 60.0, 0, [12, 6, 6]) }).unwrap();
+    let mut st = vec![0.0; v.state_len()];
+    let s = v.init_isotropic(1e5, &mut st);
+    let ratio = v.volume(&st, 1.0) / (v.v0 * st[v.layout.j0()]);
+    println!("current volume: p {:.3}, V/(Ṽ0 J0) − 1 = {:.3e}", -s.mean(), ratio - 1.0);
+    assert!((-s.mean() / 1e5 - 1.0).abs() < 1e-6);
+    let h = v.hex(&st, 0, 0);
+    assert!((ratio - 1.0).abs() < 3.0 * (1.0 - h.d / v.hc.dg));
+    let mut sa = vec![0.0; v.state_len()];
+    let s2 = init_isotropic_analytic(&v, 1e5, &mut sa);
+    assert!((-s2.mean() / 1e5 - 1.0).abs() < 1e-12);
 }

@@ -24,6 +24,21 @@ pub struct HexConsts {
     pub g2: f64,
     /// 1 to keep C_i, 0 to drop it (§5.4, A6).
     pub keep_c: f64,
+    /// Lower bound of the overlap D − d in N = kn (D − d): 0, or −∞ when tension is allowed.
+    pub gap_min: f64,
+    /// Springs of open contacts stay in the system of §5.5 (contact-loss variants A5).
+    pub springs_always: bool,
+    /// Tension allowed: contacts never open (A5 variant, not recommended).
+    pub tension: bool,
+    /// A hexagon whose contact 1 is open carries no load (default rules of §6).
+    pub unload_on_open: bool,
+}
+
+impl HexConsts {
+    /// Constants with the default contact-loss rules of §6.
+    pub fn new(kn: f64, kt: f64, mu: f64, dg: f64, g2: f64, keep_c: f64) -> HexConsts {
+        HexConsts { kn, kt, mu, dg, g2, keep_c, gap_min: 0.0, springs_always: false, tension: false, unload_on_open: true }
+    }
 }
 
 /// State of one hexagon: (d1, d2, cos α1, sin α1, T1, collapsed ∈ {0, 1}).
@@ -49,12 +64,12 @@ impl Hex {
     /// N1 = kn (D − d1)⁺, zero when contact 1 is open (§5.4, §6).
     #[inline(always)]
     pub fn n1(&self, k: &HexConsts) -> f64 {
-        k.kn * (k.dg - self.d).max(0.0)
+        k.kn * (k.dg - self.d).max(k.gap_min)
     }
     /// N2 = kn (D − d2)⁺.
     #[inline(always)]
     pub fn n2(&self, k: &HexConsts) -> f64 {
-        k.kn * (k.dg - self.e).max(0.0)
+        k.kn * (k.dg - self.e).max(k.gap_min)
     }
 }
 
@@ -104,7 +119,8 @@ pub fn solve3(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f6
 pub fn love_weber(k: &HexConsts, h: &Hex) -> (f64, f64) {
     let n = h.n1(k);
     let q = h.n2(k);
-    let live = sel(h.d < k.dg && h.col == 0.0, 1.0, 0.0);
+    let unloaded = k.unload_on_open && h.d >= k.dg;
+    let live = sel(!unloaded && h.col == 0.0, 1.0, 0.0);
     let nd = 4.0 * n * h.d;
     let tcs = 4.0 * h.t * h.d * h.c * h.s;
     (live * (nd * h.c * h.c + tcs + 2.0 * q * h.e), live * (nd * h.s * h.s - tcs))
@@ -122,9 +138,9 @@ pub fn hex_step(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> (Hex, HexOut) {
 #[inline(always)]
 pub fn hex_predict(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> f64 {
     let Hex { d, e, c, s, t, .. } = h;
-    let act1 = d < k.dg;
-    let act2 = e < k.dg;
-    let n = k.kn * (k.dg - d).max(0.0);
+    let act1 = (d < k.dg) | k.springs_always;
+    let act2 = (e < k.dg) | k.springs_always;
+    let n = k.kn * (k.dg - d).max(k.gap_min);
     let sg = s + k.g2;
     let kn1 = sel(act1, k.kn, 0.0);
     let kt1 = sel(act1, k.kt, 0.0);
@@ -146,9 +162,9 @@ pub fn hex_predict(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> f64 {
 #[inline(always)]
 pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex, HexOut) {
     let Hex { d, e, c, s, t, col } = h;
-    let act1 = d < k.dg;
-    let act2 = e < k.dg;
-    let n = k.kn * (k.dg - d).max(0.0);
+    let act1 = (d < k.dg) | k.springs_always;
+    let act2 = (e < k.dg) | k.springs_always;
+    let n = k.kn * (k.dg - d).max(k.gap_min);
     let sg = s + k.g2;
     let kn1 = sel(act1, k.kn, 0.0);
     let kt1 = sel(act1, k.kt, 0.0);
@@ -171,10 +187,10 @@ pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex
     // cos(α + δα); sin α follows as √(1 − cos²α) (α ∈ [45°, 90°], see layout.rs).
     let c_new = c * cd - s * sd;
     let s_new = (1.0 - c_new * c_new).max(0.0).sqrt();
-    let n_new = k.kn * (k.dg - d_new).max(0.0);
+    let n_new = k.kn * (k.dg - d_new).max(k.gap_min);
     let t_slide = sel(k.keep_c != 0.0, xi * k.mu * n_new, t - a1 * dd);
     let t_el = t + kt1 * d * da;
-    let open = d_new >= k.dg;
+    let open = (d_new >= k.dg) & !k.tension;
     let t_new = sel(open, 0.0, sel(slide, t_slide, t_el));
     // 4. Collapse: singular system (|D| < 1e-10·2 d1 kn) or α outside [45°, 90°] (§6, A11):
     // α > 90° ⇔ cos α < 0; α < 45° ⇔ cos α > sin α.
@@ -191,8 +207,8 @@ pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex
         col: sel(col_new, 1.0, 0.0),
     };
     // Love–Weber of the new state (Eq. 16), inline to reuse n_new.
-    let live = sel(open | col_new, 0.0, 1.0);
-    let q_new = k.kn * (k.dg - e_new).max(0.0);
+    let live = sel((open & k.unload_on_open) | col_new, 0.0, 1.0);
+    let q_new = k.kn * (k.dg - e_new).max(k.gap_min);
     let nd = 4.0 * n_new * d_new;
     let tcs = 4.0 * t_new * d_new * c_new * s_new;
     let out = HexOut {

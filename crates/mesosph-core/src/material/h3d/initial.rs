@@ -33,16 +33,23 @@ pub struct IsoTable {
     pub pts: Vec<IsoPoint>,
 }
 
-/// One isotropic increment δε = −δ I of one hexagon (plus lengths and J).
-pub fn iso_advance(hc: &HexConsts, v0: f64, p: &IsoPoint, delta: f64) -> IsoPoint {
+/// One isotropic increment δε = −δ I of one hexagon (plus lengths and J). `v0` is Ṽ0 for
+/// V = Ṽ0·J, or `None` for the current meso volume Ṽ = l2² (l1 + 2 d2)/6 (§7.2; all frames
+/// equal, so l3 = l2 and d4 = d2).
+pub fn iso_advance(hc: &HexConsts, v0: Option<f64>, p: &IsoPoint, delta: f64) -> IsoPoint {
     let (h, o) = hex_step(hc, p.hex, -delta * p.l1, -delta * p.l2);
     let j = p.j * (1.0 - 3.0 * delta);
-    IsoPoint { hex: h, l1: p.l1 - delta * p.l1, l2: p.l2 - delta * p.l2, j, p: iso_pressure(o.snn, o.stt, v0 * j) }
+    let (l1, l2) = (p.l1 - delta * p.l1, p.l2 - delta * p.l2);
+    let v = match v0 {
+        Some(v0) => v0 * j,
+        None => l2 * l2 * (l1 + 2.0 * h.e) / 6.0,
+    };
+    IsoPoint { hex: h, l1, l2, j, p: iso_pressure(o.snn, o.stt, v) }
 }
 
 impl IsoTable {
     /// Integrate from the virgin state with steps `step` until p ≥ `p_max`.
-    pub fn build(hc: &HexConsts, alpha0: f64, v0: f64, l1_0: f64, l2_0: f64, step: f64, p_max: f64) -> IsoTable {
+    pub fn build(hc: &HexConsts, alpha0: f64, v0: Option<f64>, l1_0: f64, l2_0: f64, step: f64, p_max: f64) -> IsoTable {
         let mut pts = vec![IsoPoint { hex: Hex::virgin(hc.dg, alpha0), l1: l1_0, l2: l2_0, j: 1.0, p: 0.0 }];
         let max_steps = (0.5 / step) as usize; // at most 50 % volumetric strain
         while pts.last().unwrap().p < p_max && pts.len() < max_steps {
@@ -57,7 +64,7 @@ impl IsoTable {
 
     /// The state at p0: bracket p_k ≤ p0 < p_k+1 and redo the last increment scaled by linear
     /// interpolation (as the reference runs do); beyond the table, continue the path.
-    pub fn at(&self, hc: &HexConsts, v0: f64, p0: f64) -> IsoPoint {
+    pub fn at(&self, hc: &HexConsts, v0: Option<f64>, p0: f64) -> IsoPoint {
         let pts = &self.pts;
         let last = *pts.last().unwrap();
         if p0 >= last.p {
@@ -84,36 +91,33 @@ impl IsoTable {
 }
 
 /// Analytic isotropic state of §8.1 (not the incremental one): T1 = 0, α = α0,
-/// N2 = N1 cos α0, d = D − N/kn, with N1 solved so that p = (4/3)(2 N1 d1 + N2 d2)/V exactly
-/// for V = Ṽ0·J0, J0 = (l1 l2²)/(l1,0 l2,0²) (fixed point, starting from the closed form
-/// N1 = p0 D² sin²α0 (3 + 2 cos α0)/[2 (2 + cos α0)]). Returns the host stress.
+/// N2 = N1 cos α0, d = D − N/kn, J0 = (l1 l2²)/(l1,0 l2,0²) (the affine volume ratio of the
+/// frame), with N1 scaled by a fixed point so that the model's p equals p0 exactly, starting
+/// from the closed form N1 = p0 D² sin²α0 (3 + 2 cos α0)/[2 (2 + cos α0)]. Returns the host
+/// stress.
 pub fn init_isotropic_analytic(m: &H3d, p0: f64, st: &mut [f64]) -> Sym3 {
     let a0 = m.params.alpha0_deg.to_radians();
     let (c, s) = (a0.cos(), a0.sin());
-    let dg = m.hc.dg;
-    let kn = m.hc.kn;
+    let (dg, kn) = (m.hc.dg, m.hc.kn);
     let mut n1 = p0 * dg * dg * s * s * (3.0 + 2.0 * c) / (2.0 * (2.0 + c));
-    let geom = |n1: f64| {
+    let mut set = |n1: f64, st: &mut [f64]| {
         let d1 = dg - n1 / kn;
         let d2 = dg - n1 * c / kn;
-        let l1 = d2 + 2.0 * d1 * c;
-        let l2 = 2.0 * d1 * s;
+        let (l1, l2) = (d2 + 2.0 * d1 * c, 2.0 * d1 * s);
         let j = l1 * l2 * l2 / (m.l1_0 * m.l2_0 * m.l2_0);
-        (d1, d2, l1, l2, j)
+        m.set_uniform(st, &Hex { d: d1, e: d2, c, s, t: 0.0, col: 0.0 }, l1, l2, j);
+        -m.stress(st, 1.0).mean()
     };
     for _ in 0..100 {
-        let (d1, d2, _, _, j) = geom(n1);
-        let p = 4.0 / 3.0 * (2.0 * n1 * d1 + n1 * c * d2) / (m.v0 * j);
+        let p = set(n1, st);
         let n_new = n1 * p0 / p;
-        if ((n_new - n1) / n1).abs() < 1e-15 {
-            n1 = n_new;
+        let done = ((n_new - n1) / n1).abs() < 1e-15;
+        n1 = n_new;
+        if done {
             break;
         }
-        n1 = n_new;
     }
-    let (d1, d2, l1, l2, j) = geom(n1);
-    let h = Hex { d: d1, e: d2, c, s, t: 0.0, col: 0.0 };
-    m.set_uniform(st, &h, l1, l2, j);
+    set(n1, st);
     m.stress(st, 1.0)
 }
 

@@ -3,7 +3,7 @@
 //! σ̃n^I(φ) = (1/4π²) ∬ σ̃11 dθ dψ,  σ̃t^I(φ) = (1/4π²) ∬ σ̃22 dθ dψ,
 //!
 //! evaluated at the Gauss–Legendre nodes φ_m of the quadrature (hemisphere; σ̃^I(π − φ) =
-//! σ̃^I(φ)) as averages over the θ and ψ nodes, with σ̃ii = (Ṽσ̃)ii/V and V = Ṽ0·J0·J (§7.2).
+//! σ̃^I(φ)) as averages over the θ and ψ nodes, with σ̃ii = (Ṽσ̃)ii/V and V the model's normalisation volume (default Ṽ0·J0·J, §7.2).
 //! With A-only storage: σ̃n^I(φ_m) = (2/(nθ nψ)) Σ S_nn^A/V, σ̃t^I(φ_m) = (1/(nθ nψ)) Σ S_tt^A/V.
 //! Compression positive (model convention). σ̃t is the *normal* meso-stress along t (A9).
 
@@ -22,7 +22,7 @@ pub struct MesoProfile {
 /// Meso-stress profile of one point's state; `jacobian` as passed to `update`.
 pub fn meso_stress(m: &H3d, st: &[f64], jacobian: f64) -> MesoProfile {
     let d = &m.dirs;
-    let v = m.v0 * st[m.layout.j0()] * jacobian;
+    let v = m.volume(st, jacobian);
     let per = d.n_theta * d.n_psi;
     let full = m.layout.storage == Storage::Full;
     let mut out = MesoProfile { phi: d.phi_nodes.clone(), sigma_n: Vec::new(), sigma_t: Vec::new() };

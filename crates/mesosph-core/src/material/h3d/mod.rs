@@ -34,5 +34,5 @@ pub mod plastic_strain;
 pub use initial::{init_isotropic_analytic, init_k0, init_k0_many};
 pub use mesostress::{meso_stress, MesoProfile};
 pub use model::H3d;
-pub use params::{alpha0_from_e0, void_ratio_e0, H3dParams, Storage};
+pub use params::{alpha0_from_e0, void_ratio_e0, ContactLoss, H3dParams, Storage, Volume};
 pub use plastic_strain::plastic_strain_increment;

@@ -8,7 +8,7 @@ use super::hexagon::{love_weber, Hex, HexConsts};
 use super::initial::IsoTable;
 use super::kernel::{detect_simd, update_point, PointSums, Src};
 use super::layout::{decode_c, encode_c, Layout, F_C, F_D, F_E, F_T, HEX_B};
-use super::params::{H3dParams, Storage};
+use super::params::{ContactLoss, H3dParams, Storage, Volume};
 use crate::material::{Constitutive, MaterialError, Objectivity};
 use crate::math::Sym3;
 
@@ -46,20 +46,34 @@ impl H3d {
         params.validate()?;
         let a0 = params.alpha0_deg.to_radians();
         let dg = params.grain_diameter;
-        let hc = HexConsts {
-            kn: params.kn,
-            kt: params.kt,
-            mu: params.phi_g_deg.to_radians().tan(),
+        let mut hc = HexConsts::new(
+            params.kn,
+            params.kt,
+            params.phi_g_deg.to_radians().tan(),
             dg,
-            g2: params.g2 as f64,
-            keep_c: if params.keep_c { 1.0 } else { 0.0 },
-        };
+            params.g2 as f64,
+            if params.keep_c { 1.0 } else { 0.0 },
+        );
+        match params.contact_loss {
+            ContactLoss::SpringsOff => {}
+            ContactLoss::KeepSprings => {
+                hc.springs_always = true;
+                hc.unload_on_open = false;
+            }
+            ContactLoss::Tension => {
+                hc.springs_always = true;
+                hc.unload_on_open = false;
+                hc.tension = true;
+                hc.gap_min = f64::NEG_INFINITY;
+            }
+        }
         let dirs = Directions::new(params.quadrature);
         let layout = Layout { storage: params.storage, nf: dirs.nf };
         let v0 = params.v0();
         let l1_0 = dg * (1.0 + 2.0 * a0.cos());
         let l2_0 = 2.0 * dg * a0.sin();
-        let iso = IsoTable::build(&hc, a0, v0, l1_0, l2_0, params.iso_strain_step, params.iso_table_p_max);
+        let iso_v = if params.volume == Volume::InitialJ { Some(v0) } else { None };
+        let iso = IsoTable::build(&hc, a0, iso_v, l1_0, l2_0, params.iso_strain_step, params.iso_table_p_max);
         let mut m = H3d { params, dirs, hc, layout, v0, l1_0, l2_0, iso, k_hat: 0.0, g_hat: 0.0, simd: detect_simd(), prefetch: true };
         let (k, g) = super::initial::probe_moduli(&m);
         m.k_hat = k * dg / m.params.kn;
@@ -141,11 +155,35 @@ impl H3d {
         r
     }
 
-    /// Host stress (tension positive) from the sums of a step: −S / (Ṽ0 J0 J).
+    /// Host stress (tension positive) from the sums of a step: −S / V.
     #[inline]
     pub fn stress_from_sums(&self, sums: &PointSums, st: &[f64], jacobian: f64) -> Sym3 {
-        let v = self.v0 * st[self.layout.j0()] * jacobian;
-        Sym3(sums.s) * (-1.0 / v)
+        Sym3(sums.s) * (-1.0 / self.volume(st, jacobian))
+    }
+
+    /// Normalisation volume V (§7.2): Ṽ0 · J0 · J (default), or the weighted mean of the
+    /// current meso volumes Ṽ = l2 l3 (l1 + d2 + d4)/6, where with A-only storage l3 and d4 are
+    /// those of the partner frame (ψ + π/2, whose Hexagon A is this frame's Hexagon B).
+    pub fn volume(&self, st: &[f64], jacobian: f64) -> f64 {
+        match self.params.volume {
+            Volume::InitialJ => self.v0 * st[self.layout.j0()] * jacobian,
+            Volume::Current => {
+                let full = self.layout.storage == Storage::Full;
+                let mut v = 0.0;
+                for k in 0..self.layout.nf {
+                    let (l1, l2, l3f) = self.lengths(st, k);
+                    let ha = self.hex(st, k, 0);
+                    let (l3, d4) = if full {
+                        (l3f, self.hex(st, k, 1).e)
+                    } else {
+                        let kp = self.dirs.partner_b(k);
+                        (self.lengths(st, kp).1, self.hex(st, kp, 0).e)
+                    };
+                    v += self.dirs.weight[k] * l2 * l3 * (l1 + ha.e + d4) / 6.0;
+                }
+                v
+            }
+        }
     }
 
     /// Love–Weber sums of a state without updating it (for output and initial states).
@@ -192,7 +230,8 @@ impl H3d {
             self.virgin_state(st);
             return Sym3::ZERO;
         }
-        let ip = self.iso.at(&self.hc, self.v0, p0);
+        let iso_v = if self.params.volume == Volume::InitialJ { Some(self.v0) } else { None };
+        let ip = self.iso.at(&self.hc, iso_v, p0);
         self.set_uniform(st, &ip.hex, ip.l1, ip.l2, ip.j);
         self.stress(st, 1.0)
     }

@@ -15,6 +15,32 @@ pub enum Storage {
     Full,
 }
 
+/// Contact-loss rules (`3dh-model.md` §6, A5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactLoss {
+    /// Default: an open contact has zero force and its springs are switched off; a hexagon
+    /// whose contact 1 is open carries no load; re-closing restarts T at 0.
+    #[default]
+    SpringsOff,
+    /// Sensitivity variant of the public 2D code: zero the forces of open contacts, keep their
+    /// springs in the system.
+    KeepSprings,
+    /// Tension allowed (not recommended: cohesion-like strength).
+    Tension,
+}
+
+/// Normalisation volume V of the average (§7.2, A4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Volume {
+    /// Default: V = Ṽ0 · J.
+    #[default]
+    InitialJ,
+    /// V = Σ_k w_k Ṽ_k with the current meso volumes Ṽ = l2 l3 (l1 + d2 + d4)/6.
+    Current,
+}
+
 fn default_kn() -> f64 {
     1.0e4
 }
@@ -75,6 +101,12 @@ pub struct H3dParams {
     /// Keep the plastic correction term C_i (§5.4, A6). Default true.
     #[serde(default = "default_true")]
     pub keep_c: bool,
+    /// Contact-loss rules (`"springs_off"` default, `"keep_springs"`, `"tension"`).
+    #[serde(default)]
+    pub contact_loss: ContactLoss,
+    /// Normalisation volume (`"initial_j"` default, `"current"`).
+    #[serde(default)]
+    pub volume: Volume,
     /// Isotropic strain step of the tabulated isotropic path (§8.1), as in the reference
     /// runs (δε = −2·10⁻⁶ I).
     #[serde(default = "default_iso_step")]
@@ -97,6 +129,8 @@ impl Default for H3dParams {
             quadrature: default_quadrature(),
             storage: Storage::AOnly,
             keep_c: true,
+            contact_loss: ContactLoss::SpringsOff,
+            volume: Volume::InitialJ,
             iso_strain_step: default_iso_step(),
             iso_table_p_max: default_iso_pmax(),
         }
