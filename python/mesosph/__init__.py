@@ -24,6 +24,7 @@ _LAZY = {
     "RunFailed": (".runner", "RunFailed"),
     "resume": (".runner", "resume"),
     "run_case": (".runner", "run_case"),
+    "element_test": (".elementtest", "element_test"),
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]

@@ -47,9 +47,31 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _is_element_case(path) -> bool:
+    import tomllib
+
+    try:
+        return "test" in tomllib.loads(Path(path).read_text())
+    except Exception:
+        return False
+
+
+def cmd_element_test(args) -> int:
+    from .elementtest import element_test
+
+    c = element_test(args.case, Path(args.out))
+    print(f"element test: {len(c['eps_axial'])} rows -> {Path(args.out) / 'curve.csv'}, {Path(args.out) / 'curve.png'}")
+    return 0
+
+
 def cmd_validate(args) -> int:
     import tomli_w
 
+    if args.case and _is_element_case(args.case):
+        from .elementtest import load_element_case
+
+        print(tomli_w.dumps(load_element_case(args.case).model_dump(mode="json", exclude_none=True)), end="")
+        return 0
     case = _case(args)
     print(tomli_w.dumps(case_to_dict(case)), end="")
     return 0
@@ -130,6 +152,10 @@ def main(argv=None) -> int:
     vc.add_argument("--out", default="runs/validation")
     vc.add_argument("--threads", type=int)
     vc.set_defaults(func=cmd_validate_case)
+    et = sub.add_parser("element-test", help="isotropic / triaxial / oedometer test of a material")
+    et.add_argument("case", help="CASE.toml with [material] and [test]")
+    et.add_argument("--out", required=True)
+    et.set_defaults(func=cmd_element_test)
     rp = sub.add_parser("report", help="figures, numbers and report.html of a trapdoor run folder")
     rp.add_argument("run_dir")
     rp.add_argument("--measured", help="CSV of measured Delta,rho to overlay on the GRC")

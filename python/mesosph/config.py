@@ -13,7 +13,7 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 
 class CaseError(ValueError):
@@ -114,7 +114,36 @@ class DruckerPrager(Strict):
     psi_deg: Annotated[float, _range(0.0, 90.0, hi_open=True)] = 0.0
 
 
-Material = Annotated[Union[Elastic, DruckerPrager], Field(discriminator="type")]
+class H3d(Strict):
+    """The 3D-H micromechanical model (`3dh-model.md`; parameters of issue 5, key names public)."""
+
+    type: Literal["h3d"]
+    density: Positive = 1600.0
+    #: normal and tangential contact stiffness (N/m)
+    kn: Positive = 1.0e4
+    kt: Positive = 5.0e3
+    #: inter-particle friction angle φg (degrees), in (0, 60)
+    phi_g_deg: Annotated[float, _range(0.0, 60.0, lo_open=True, hi_open=True)] = 30.0
+    #: initial opening angle α0 (degrees), 45–90
+    alpha0_deg: Annotated[float, _range(45.0, 90.0)] = 60.0
+    grain_diameter: Positive = 1.0e-3
+    #: hexagon closure flag G2 (0 = Nicot & Darve 2011, default; 1 = moment balance)
+    g2: Literal[0, 1] = 0
+    #: (nθ, nφ, nψ) on the reduced domain; (8, 4, 4) for SPH, (12, 6, 6) for element tests
+    quadrature: tuple[Annotated[int, Field(ge=1, le=64)], Annotated[int, Field(ge=1, le=64)], Annotated[int, Field(ge=1, le=64)]] = (8, 4, 4)
+    storage: Literal["a_only", "full"] = "a_only"
+    keep_c: bool = True
+    contact_loss: Literal["springs_off", "keep_springs", "tension"] = "springs_off"
+    volume: Literal["initial_j", "current"] = "initial_j"
+
+    @model_validator(mode="after")
+    def _even_npsi(self):
+        if self.storage == "a_only" and self.quadrature[2] % 2:
+            raise ValueError(f"quadrature: nψ = {self.quadrature[2]} must be even with storage = 'a_only' (Hexagon B ≡ A(ψ + π/2))")
+        return self
+
+
+Material = Annotated[Union[Elastic, DruckerPrager, H3d], Field(discriminator="type")]
 
 
 # --------------------------------------------------------------------------- contact, limits

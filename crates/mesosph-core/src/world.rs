@@ -15,6 +15,7 @@ use crate::particles::{stride, Particles};
 pub enum Material {
     Elastic(LinearElastic),
     DruckerPrager(DruckerPragerBui2008),
+    H3d(Box<crate::material::h3d::H3d>),
 }
 
 /// Run `$body` with `$m` bound to the concrete model (monomorphised per model).
@@ -24,17 +25,24 @@ macro_rules! with_material {
         match $mat {
             $crate::world::Material::Elastic($m) => $body,
             $crate::world::Material::DruckerPrager($m) => $body,
+            $crate::world::Material::H3d($m) => {
+                let $m: &$crate::material::h3d::H3d = &**$m;
+                $body
+            }
         }
     };
 }
 
 impl Material {
     pub fn from_config(c: &MaterialConfig) -> Result<Material, ConfigError> {
-        Ok(match *c {
-            MaterialConfig::Elastic { young, poisson, .. } => Material::Elastic(LinearElastic::new(young, poisson)),
+        Ok(match c {
+            MaterialConfig::Elastic { young, poisson, .. } => Material::Elastic(LinearElastic::new(*young, *poisson)),
             MaterialConfig::DruckerPrager { young, poisson, phi_deg, cohesion, psi_deg, .. } => {
-                Material::DruckerPrager(DruckerPragerBui2008::new(young, poisson, phi_deg, cohesion, psi_deg))
+                Material::DruckerPrager(DruckerPragerBui2008::new(*young, *poisson, *phi_deg, *cohesion, *psi_deg))
             }
+            MaterialConfig::H3d { params, .. } => Material::H3d(Box::new(
+                crate::material::h3d::H3d::new(params.clone()).map_err(|e| ConfigError(e.0))?,
+            )),
         })
     }
     pub fn state_len(&self) -> usize {

@@ -237,6 +237,29 @@ impl Simulation {
         self.world.timers = Default::default();
     }
 
+    /// Meso-stress distributions σ̃n^I(φ), σ̃t^I(φ) (Pa, compression positive) of the given
+    /// particles (3D-H only): (φ nodes, σ̃n [particles × nφ], σ̃t [particles × nφ]).
+    fn meso_stress(&self, ids: Vec<usize>) -> PyResult<(Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>)> {
+        let w = &self.world;
+        let m = match &w.material {
+            mesosph_core::world::Material::H3d(m) => m,
+            _ => return Err(value_err("meso_stress: only the 3D-H material has meso-stresses")),
+        };
+        let sl = mesosph_core::particles::stride(w.particles.state_len);
+        let (mut phi, mut sn, mut st) = (Vec::new(), Vec::new(), Vec::new());
+        for &i in &ids {
+            if i >= w.particles.len() {
+                return Err(value_err(format!("meso_stress: particle {i} does not exist")));
+            }
+            let jac = w.particles.rho0[i] / w.particles.rho[i];
+            let prof = mesosph_core::material::h3d::meso_stress(m, &w.particles.state[i * sl..(i + 1) * sl], jac);
+            phi = prof.phi.clone();
+            sn.push(prof.sigma_n.clone());
+            st.push(prof.sigma_t.clone());
+        }
+        Ok((phi, sn, st))
+    }
+
     /// Mean number of neighbours within 2h, self included.
     fn mean_neighbours(&self) -> f64 {
         let w = &self.world;
@@ -271,10 +294,28 @@ impl Simulation {
     }
 }
 
+/// Run an element test (isotropic / triaxial / oedometer) of a material; returns the rows
+/// (eps_axial, q_over_p, eps_vol, p, sliding_fraction) and εv at the end of the isotropic stage.
+#[pyfunction]
+fn element_test(py: Python<'_>, material_json: &str, test_json: &str) -> PyResult<(Vec<[f64; 5]>, f64)> {
+    use mesosph_core::config::MaterialConfig;
+    use mesosph_core::material::element_test::{run_element_test, ElementTestSpec};
+    use mesosph_core::world::Material;
+    let mc: MaterialConfig = serde_json::from_str(material_json).map_err(value_err)?;
+    let spec: ElementTestSpec = serde_json::from_str(test_json).map_err(|e| value_err(format!("test: {e}")))?;
+    let mat = Material::from_config(&mc).map_err(value_err)?;
+    let curve = py
+        .allow_threads(|| mesosph_core::with_material!(&mat, m => run_element_test(m, &spec)))
+        .map_err(value_err)?;
+    let rows = curve.rows.iter().map(|r| [r.eps_axial, r.q_over_p, r.eps_vol, r.p, r.sliding_fraction]).collect();
+    Ok((rows, curve.iso_eps_vol))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Simulation>()?;
+    m.add_function(wrap_pyfunction!(element_test, m)?)?;
     m.add("InstabilityError", m.py().get_type::<InstabilityError>())?;
     Ok(())
 }

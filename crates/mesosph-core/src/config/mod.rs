@@ -118,31 +118,96 @@ impl Default for SphConfig {
     }
 }
 
-/// The soil model, selected by its `type` tag.
+/// The soil model, selected by its `type` tag (`elastic`, `drucker_prager`, `h3d`).
+///
+/// (De)serialised through a JSON value: the tag and the density are taken off, the rest must
+/// match the model's own parameter struct exactly (unknown keys are rejected).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(try_from = "serde_json::Value", into = "serde_json::Value")]
 pub enum MaterialConfig {
-    Elastic {
-        density: f64,
-        young: f64,
-        poisson: f64,
-    },
-    DruckerPrager {
-        density: f64,
-        young: f64,
-        poisson: f64,
-        phi_deg: f64,
-        #[serde(default)]
-        cohesion: f64,
-        #[serde(default)]
-        psi_deg: f64,
-    },
+    Elastic { density: f64, young: f64, poisson: f64 },
+    DruckerPrager { density: f64, young: f64, poisson: f64, phi_deg: f64, cohesion: f64, psi_deg: f64 },
+    H3d { density: f64, params: crate::material::h3d::H3dParams },
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ElasticParams {
+    young: f64,
+    poisson: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DruckerPragerParams {
+    young: f64,
+    poisson: f64,
+    phi_deg: f64,
+    #[serde(default)]
+    cohesion: f64,
+    #[serde(default)]
+    psi_deg: f64,
+}
+
+impl TryFrom<serde_json::Value> for MaterialConfig {
+    type Error = String;
+    fn try_from(v: serde_json::Value) -> Result<Self, String> {
+        let mut map = match v {
+            serde_json::Value::Object(m) => m,
+            _ => return Err("material: expected a table".into()),
+        };
+        let kind = map.remove("type").and_then(|t| t.as_str().map(str::to_string)).ok_or("material: missing 'type'")?;
+        let density = map.remove("density").and_then(|d| d.as_f64()).ok_or("material.density: missing")?;
+        let rest = serde_json::Value::Object(map);
+        let err = |e: serde_json::Error| format!("material: {e}");
+        Ok(match kind.as_str() {
+            "elastic" => {
+                let p: ElasticParams = serde_json::from_value(rest).map_err(err)?;
+                MaterialConfig::Elastic { density, young: p.young, poisson: p.poisson }
+            }
+            "drucker_prager" => {
+                let p: DruckerPragerParams = serde_json::from_value(rest).map_err(err)?;
+                MaterialConfig::DruckerPrager {
+                    density,
+                    young: p.young,
+                    poisson: p.poisson,
+                    phi_deg: p.phi_deg,
+                    cohesion: p.cohesion,
+                    psi_deg: p.psi_deg,
+                }
+            }
+            "h3d" => MaterialConfig::H3d { density, params: serde_json::from_value(rest).map_err(err)? },
+            other => return Err(format!("material.type: unknown '{other}'; allowed: elastic, drucker_prager, h3d")),
+        })
+    }
+}
+
+impl From<MaterialConfig> for serde_json::Value {
+    fn from(m: MaterialConfig) -> serde_json::Value {
+        let (kind, density, mut rest) = match m {
+            MaterialConfig::Elastic { density, young, poisson } => {
+                ("elastic", density, serde_json::to_value(ElasticParams { young, poisson }).unwrap())
+            }
+            MaterialConfig::DruckerPrager { density, young, poisson, phi_deg, cohesion, psi_deg } => (
+                "drucker_prager",
+                density,
+                serde_json::to_value(DruckerPragerParams { young, poisson, phi_deg, cohesion, psi_deg }).unwrap(),
+            ),
+            MaterialConfig::H3d { density, params } => ("h3d", density, serde_json::to_value(params).unwrap()),
+        };
+        let obj = rest.as_object_mut().expect("parameter structs serialise to objects");
+        obj.insert("type".into(), kind.into());
+        obj.insert("density".into(), density.into());
+        rest
+    }
 }
 
 impl MaterialConfig {
     pub fn density(&self) -> f64 {
         match self {
-            MaterialConfig::Elastic { density, .. } | MaterialConfig::DruckerPrager { density, .. } => *density,
+            MaterialConfig::Elastic { density, .. }
+            | MaterialConfig::DruckerPrager { density, .. }
+            | MaterialConfig::H3d { density, .. } => *density,
         }
     }
 }
@@ -281,12 +346,14 @@ impl WorldConfig {
                 })?;
             }
         }
+        let density = self.material.density();
+        check(density > 0.0, || format!("material.density: {density} must be > 0"))?;
         match &self.material {
-            MaterialConfig::Elastic { density, young, poisson } | MaterialConfig::DruckerPrager { density, young, poisson, .. } => {
-                check(*density > 0.0, || format!("material.density: {density} must be > 0"))?;
+            MaterialConfig::Elastic { young, poisson, .. } | MaterialConfig::DruckerPrager { young, poisson, .. } => {
                 check(*young > 0.0, || format!("material.young: {young} must be > 0"))?;
                 check(*poisson > -1.0 && *poisson < 0.5, || format!("material.poisson: {poisson} is outside (−1, 0.5)"))?;
             }
+            MaterialConfig::H3d { params, .. } => params.validate().map_err(|e| ConfigError(e.0))?,
         }
         if let MaterialConfig::DruckerPrager { phi_deg, cohesion, psi_deg, .. } = &self.material {
             check(*phi_deg >= 0.0 && *phi_deg < 90.0, || format!("material.phi_deg: {phi_deg} is outside 0–90"))?;

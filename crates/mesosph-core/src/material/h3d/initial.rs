@@ -100,7 +100,7 @@ pub fn init_isotropic_analytic(m: &H3d, p0: f64, st: &mut [f64]) -> Sym3 {
     let (c, s) = (a0.cos(), a0.sin());
     let (dg, kn) = (m.hc.dg, m.hc.kn);
     let mut n1 = p0 * dg * dg * s * s * (3.0 + 2.0 * c) / (2.0 * (2.0 + c));
-    let mut set = |n1: f64, st: &mut [f64]| {
+    let set = |n1: f64, st: &mut [f64]| {
         let d1 = dg - n1 / kn;
         let d2 = dg - n1 * c / kn;
         let (l1, l2) = (d2 + 2.0 * d1 * c, 2.0 * d1 * s);

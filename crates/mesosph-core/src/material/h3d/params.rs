@@ -2,10 +2,10 @@
 //! validation. The serde names are the public keys of the `[material]` table (issue 5).
 
 use crate::material::MaterialError;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// How the two hexagons of a frame are stored (`3dh-model.md` §7.3, §12).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Storage {
     /// Hexagon A only, its contribution doubled (exact for nψ even; default).
@@ -16,7 +16,7 @@ pub enum Storage {
 }
 
 /// Contact-loss rules (`3dh-model.md` §6, A5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLoss {
     /// Default: an open contact has zero force and its springs are switched off; a hexagon
@@ -31,7 +31,7 @@ pub enum ContactLoss {
 }
 
 /// Normalisation volume V of the average (§7.2, A4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Volume {
     /// Default: V = Ṽ0 · J.
@@ -71,7 +71,7 @@ fn default_iso_pmax() -> f64 {
 
 /// Parameters of the 3D-H model. Defaults: the spec's project defaults (G2 = 0, (8, 4, 4),
 /// A-only storage, C_i kept) and the R2 contact parameters (κ = 100 at 100 kPa, D = 1 mm).
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct H3dParams {
     /// Normal contact stiffness kn (N/m).

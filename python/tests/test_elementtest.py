@@ -1,0 +1,80 @@
+"""Element tests from Python and the CLI against the 3D-H reference curves R1–R6
+(`../shared/validation/3dh/`, tolerance: q/p ± 3 % for εa ≤ 5 %, εv ± 0.3 % absolute)."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import shared_dir
+from mesosph import CaseError, element_test
+from mesosph.elementtest import parse_element_case
+
+RUNS = {  # validation/3dh/README.md
+    "R1": dict(phi_g_deg=30.0, alpha0_deg=60.0, g2=1, p0=1e5),
+    "R2": dict(phi_g_deg=30.0, alpha0_deg=60.0, g2=0, p0=1e5),
+    "R3": dict(phi_g_deg=30.0, alpha0_deg=50.0, g2=1, p0=1e5),
+    "R4": dict(phi_g_deg=20.0, alpha0_deg=60.0, g2=1, p0=1e5),
+    "R5": dict(phi_g_deg=10.0, alpha0_deg=60.0, g2=1, p0=1e5),
+    "R6": dict(phi_g_deg=30.0, alpha0_deg=60.0, g2=1, p0=2e5),
+}
+
+
+def case(r):
+    p = dict(RUNS[r])
+    p0 = p.pop("p0")
+    return {"material": {"type": "h3d", "kn": 1.0e4, "kt": 5.0e3, "grain_diameter": 1e-3, "quadrature": [12, 6, 6], **p},
+            "test": {"type": "triaxial", "p0": p0, "max_axial_strain": 0.10, "strain_step": 2e-5}}
+
+
+@pytest.mark.parametrize("run", sorted(RUNS))
+def test_reference_curve(run):
+    ref = np.loadtxt(shared_dir() / "validation" / "3dh" / f"ref_{run}.csv", delimiter=",", skiprows=1)
+    c = element_test(case(run))
+    sel = ref[:, 0] <= 0.05 + 1e-12
+    qp = np.interp(ref[sel, 0], c["eps_axial"], c["q_over_p"])
+    ev = np.interp(ref[sel, 0], c["eps_axial"], c["eps_vol"])
+    assert np.max(np.abs(qp / ref[sel, 1] - 1)) < 0.03
+    assert np.max(np.abs(ev - ref[sel, 2])) < 0.003
+
+
+def test_cli_writes_curve_and_figure(tmp_path):
+    import tomli_w
+
+    f = tmp_path / "r2.toml"
+    f.write_text(tomli_w.dumps(case("R2")))
+    r = subprocess.run([sys.executable, "-m", "mesosph.cli", "element-test", str(f), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    head = (tmp_path / "o" / "curve.csv").read_text().splitlines()[0]
+    assert head == "eps_axial,q_over_p,eps_vol,p,sliding_fraction"
+    assert (tmp_path / "o" / "curve.png").stat().st_size > 10_000
+
+
+def test_elastic_triaxial_matches_hooke():
+    # drained triaxial of a linear elastic solid: q/p rises with dq/dεa = E, εv = (1 − 2ν) εa
+    E, nu, p0 = 20e6, 0.3, 1e5
+    c = element_test({"material": {"type": "elastic", "young": E, "poisson": nu},
+                      "test": {"type": "triaxial", "p0": p0, "max_axial_strain": 0.002, "strain_step": 1e-5}})
+    q = c["q_over_p"] * c["p"]
+    slope = np.polyfit(c["eps_axial"], q, 1)[0]
+    assert slope == pytest.approx(E, rel=1e-6)
+    ev_shear = c["eps_vol"] - c["iso_eps_vol"]
+    assert ev_shear[-1] == pytest.approx((1 - 2 * nu) * c["eps_axial"][-1], rel=1e-6)
+
+
+@pytest.mark.parametrize("key,value,msg", [
+    ("alpha0_deg", 40.0, "material.alpha0_deg: 40 is outside 45–90"),
+    ("kn", -1.0, "material.kn: -1 must be > 0"),
+    ("phi_g_deg", 60.0, "material.phi_g_deg: 60 is outside (0, 60)"),
+    ("g2", 2, "material.g2: Input should be 0 or 1"),
+    ("quadrature", [8, 0, 4], "material.quadrature[1]: Input should be greater than or equal to 1"),
+    ("quadrature", [8, 4, 3], "nψ = 3 must be even"),
+])
+def test_bad_h3d_parameters_are_rejected(key, value, msg):
+    d = case("R2")
+    d["material"][key] = value
+    with pytest.raises(CaseError, match=None) as e:
+        parse_element_case(d)
+    assert msg in str(e.value), str(e.value)
