@@ -9,18 +9,23 @@ from .config import Case, CaseError, parse_case
 _BUI2008 = {"type": "drucker_prager", "density": 2650.0, "young": 0.84e6, "poisson": 0.3,
             "phi_deg": 19.8, "cohesion": 0.0, "psi_deg": 0.0}
 
-#: soil of the trapdoor presets until the calibrated 3D-H parameters land: a Drucker–Prager
-#: sand (φ = 35°, ψ = 0) at the seed's unit weight
+#: the continuum comparison soil: a Drucker–Prager sand (φ = 35°, ψ = 0) at the seed's unit weight
 _SAND_DP = {"type": "drucker_prager", "density": 1600.0, "young": 10e6, "poisson": 0.3, "phi_deg": 35.0,
             "cohesion": 0.0, "psi_deg": 0.0}
 
 
-def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, **scenario) -> dict:
+#: the calibrated 3D-H sand of docs/calibration.md: κ = kn/(pD) = 1000 at p = 5 kPa,
+#: φ_peak = 37–46° over 10–2 kPa
+SAND_H3D = {"type": "h3d", "density": 1600.0, "kn": 5.0e3, "kt": 2.5e3, "phi_g_deg": 30.0, "alpha0_deg": 60.0,
+            "grain_diameter": 1.0e-3, "g2": 0, "quadrature": [8, 4, 4]}
+
+
+def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, material: dict | None = None, **scenario) -> dict:
     return {
         "run": {"name": name, "chunk_steps": 50},
         "output": {"snapshot_every": 0.1},
         "sph": {"dx": dx},
-        "material": dict(_SAND_DP),
+        "material": dict(material or SAND_H3D),
         "scenario": {"type": "trapdoor", "h_over_b": h_over_b, **scenario},
     }
 
@@ -28,6 +33,8 @@ def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, **scenario) -> dict:
 PRESETS: dict[str, dict] = {
     # The README's main job: a coarse quasi-2D trapdoor, H/B = 1 (~4 min on 2 cores).
     "quick": _trapdoor("trapdoor-quick", 0.015, 1.0, slab_layers=4, time_scale=2.0),
+    # the same with the Drucker–Prager continuum at φ = 35° (the comparison of docs/trapdoor.md)
+    "quick-dp": _trapdoor("trapdoor-quick-dp", 0.015, 1.0, material=_SAND_DP, slab_layers=4, time_scale=2.0),
     # The seed's particle-count study for H/B = 1 (full 3D box 700 × 300 mm):
     # PN11550 (s = 14 mm), PN18850 (11.9 mm), PN27202 (10.5 mm), PN46240 (8.8 mm).
     "seed-pn11550": _trapdoor("trapdoor-pn11550", 0.014),
