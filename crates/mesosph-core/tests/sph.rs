@@ -283,3 +283,50 @@ fn unstable_run_names_particles_and_step() {
     assert!(err.particles.contains(&13), "{err}");
 }
 
+
+#[test]
+fn h3d_column_settles_and_carries_its_weight() {
+    // The 3D-H soil in the SPH host: a laterally periodic column initialised isotropically
+    // (K = 1, 3dh-model.md §8.2) settles under gravity; the base carries the weight within 1 %,
+    // σzz follows −γ(H − z) within 5 % away from the ends, and the lateral ratio moves from 1
+    // into the model's K0 range (0.3–0.8).
+    let dx = 0.02;
+    let (nxy, nz) = (3, 12);
+    let x = lattice(nxy, nxy, nz, dx);
+    let n = x.len();
+    let h = nz as f64 * dx;
+    let rho = 1600.0;
+    let g = 9.81;
+    let params: mesosph_core::material::h3d::H3dParams = serde_json::from_str(
+        r#"{"kn": 5000.0, "kt": 2500.0, "phi_g_deg": 30.0, "alpha0_deg": 60.0, "grain_diameter": 0.001, "g2": 0, "quadrature": [8, 4, 4]}"#,
+    )
+    .unwrap();
+    let base = vec![WallConfig::Plane { name: "base".into(), point: [0.0; 3], normal: [0.0, 0.0, 1.0], friction: 0.0, u_axis: None, u_range: None, v_range: None, motion: vec![] }];
+    let mut cfg = config(MaterialConfig::H3d { density: rho, params }, dx, base, [0.0, 0.0, -g]);
+    cfg.sph.periodic_x = Some([0.0, nxy as f64 * dx]);
+    cfg.sph.periodic_y = Some([0.0, nxy as f64 * dx]);
+    let stress: Vec<Sym3> = x.iter().map(|p| Sym3::IDENTITY * (-rho * g * (h - p.0[2]))).collect();
+    let mut w = World::new(cfg, ParticleInit { x, volume: vec![dx * dx * dx; n], stress, velocity: vec![] }).unwrap();
+    w.damping = Damping::Viscous { xi: 0.05 };
+    while w.time < 0.3 {
+        w.advance(100).unwrap();
+    }
+    let weight: f64 = w.particles.m.iter().sum::<f64>() * g;
+    let load = -w.wall_forces()[0].1 .0[2] / weight;
+    let p = &w.particles;
+    let trim = 2.0 * 1.2 * dx;
+    let (mut err, mut k, mut c) = (0.0f64, 0.0, 0);
+    for i in 0..n {
+        let z = p.x[i].0[2];
+        if z > trim && z < h - trim {
+            err = err.max((p.sigma[i].0[2] + rho * g * (h - z)).abs() / (rho * g * h));
+            k += 0.5 * (p.sigma[i].0[0] + p.sigma[i].0[1]) / p.sigma[i].0[2];
+            c += 1;
+        }
+    }
+    let k = k / c as f64;
+    eprintln!("3D-H column: base/weight {load:.5}, σzz error {:.2} %, K {k:.3}", 100.0 * err);
+    assert!((load - 1.0).abs() < 0.01);
+    assert!(err < 0.05);
+    assert!(k > 0.3 && k < 0.8, "K = {k}");
+}
