@@ -52,3 +52,33 @@ def run_peer(script: Path) -> float | None:
         return None
     m = re.search(r":\s*([0-9.eE+]+)\s*particle-steps/s", out.stdout)
     return float(m.group(1)) if m else None
+
+
+def bench_trapdoor(threads: int, preset_name: str = "seed-pn27202", warmup: int = 3, timed: int = 20) -> dict:
+    """Steps of the H/B = 1 seed resolution (27,202 particles, 3D-H (8, 4, 4)) and the projected
+    wall time of the whole run (stage I at its maximum duration + stage II)."""
+    case = preset(preset_name)
+    b = build(case)
+    t0 = time.perf_counter()
+    sim = Simulation(json.dumps(b.world), b.x, b.volume, b.stress, b.velocity, threads=threads)
+    setup = time.perf_counter() - t0
+    sim.advance(warmup)
+    sim.reset_timers()
+    t0 = time.perf_counter()
+    sim.advance(timed)
+    el = time.perf_counter() - t0
+    sim_time = sum(s.duration for s in b.stages)
+    steps = sim_time / sim.dt
+    per_step = el / timed
+    return {
+        "case": preset_name, "n_particles": sim.n_particles, "threads": sim.threads, "dt": sim.dt,
+        "particle_steps_per_s": sim.n_particles * timed / el,
+        "frame_updates_per_s": sim.n_particles * timed * _frames(case) / el if _frames(case) else None,
+        "projected_steps": steps, "projected_wall_time_h": steps * per_step / 3600.0, "setup_s": setup,
+        "timers_s": dict(sim.timers()),
+    }
+
+
+def _frames(case) -> int:
+    q = getattr(case.material, "quadrature", None)
+    return int(q[0] * q[1] * q[2]) if q else 0

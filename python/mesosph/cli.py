@@ -78,9 +78,21 @@ def cmd_validate(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import bench_block, run_peer
+    from .bench import bench_block, bench_trapdoor, run_peer
 
     results = {}
+    if args.what == "trapdoor":
+        for t in args.threads:
+            r = bench_trapdoor(t)
+            results[t] = r
+            fu = f", {r['frame_updates_per_s']:.3g} frame-updates/s" if r["frame_updates_per_s"] else ""
+            print(f"mesosph trapdoor {r['case']} N={r['n_particles']} threads={r['threads']}: {r['particle_steps_per_s']:.4g} "
+                  f"particle-steps/s{fu}; dt = {r['dt']:.3g} s, {r['projected_steps']:.3g} steps, projected whole run "
+                  f"{r['projected_wall_time_h']:.2f} h")
+            print("  stage costs (s): " + ", ".join(f"{k} {v:.3f}" for k, v in r["timers_s"].items()))
+        if args.out:
+            Path(args.out).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2))
+        return 0
     for t in args.threads:
         r = bench_block(t, n=args.n)
         results[t] = r
@@ -141,7 +153,7 @@ def main(argv=None) -> int:
     v.add_argument("--preset")
     v.set_defaults(func=cmd_validate)
     b = sub.add_parser("bench", help="particle-steps/s on the standard elastic block")
-    b.add_argument("what", nargs="?", default="block", choices=["block"])
+    b.add_argument("what", nargs="?", default="block", choices=["block", "trapdoor"])
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     b.add_argument("--n", type=int, default=37, help="particles per block edge")
     b.add_argument("--peer", help="path of ../shared/peer/run.sh to measure PySPH in the same run")

@@ -70,6 +70,7 @@ fn pair_forces_conserve_momentum() {
         total += p.a[i] * p.m[i];
         scale += p.a[i].norm() * p.m[i];
     }
+    eprintln!("momentum: |Σ m a| / Σ m|a| = {:.2e}", total.norm() / scale);
     assert!(total.norm() < 1e-12 * scale, "Σ m a = {:?} (scale {scale})", total);
 }
 
@@ -113,6 +114,7 @@ fn rigid_rotation_keeps_corotated_stress() {
     for i in 0..n {
         worst = worst.max((w.particles.sigma[i] - expect).norm() / expect.norm());
     }
+    eprintln!("rigid rotation: worst co-rotated stress error after 90° {worst:.3e}");
     assert!(worst < 0.01, "worst co-rotated stress error {worst}");
 }
 

@@ -118,9 +118,33 @@ def build(case: Case) -> Built:
     b.on_stage_start = on_stage_start
     b.tables = [("grc.csv", ["time", "delta_mm", "Delta", "rho", "door_force_N", "door_pressure_Pa", "base_left_N",
                              "base_right_N", "kinetic_energy", "potential_energy"], grc_row)]
-    b.snapshot_extra = lambda sim: {"delta_mm": -1000.0 * sim.wall_displacement("door")[2],
-                                    "Delta": -sim.wall_displacement("door")[2] / B, **_bottom_faces(sim, s, L, W, xc, B)}
+    meso_ids = meso_particles(x, xc, B, H) if case.material.type == "h3d" else None
+
+    def snapshot_extra(sim) -> dict:
+        d = {"delta_mm": -1000.0 * sim.wall_displacement("door")[2], "Delta": -sim.wall_displacement("door")[2] / B,
+             **_bottom_faces(sim, s, L, W, xc, B)}
+        if meso_ids is not None:
+            phi, sn, st = sim.meso_stress(list(meso_ids))
+            d.update({"meso_particles": np.asarray(meso_ids), "meso_phi": np.asarray(phi),
+                      "meso_sn": np.asarray(sn), "meso_st": np.asarray(st)})
+        return d
+
+    b.snapshot_extra = snapshot_extra
     return b
+
+
+#: the six tracked points of the seed's Fig. 20 style, as (x − x_door)/B and z/H
+MESO_POINTS = {"A": (0.0, 0.8), "B": (0.5, 0.3), "C": (1.5, 0.3), "D": (0.0, 0.3), "E": (0.5, 0.8), "F": (1.5, 0.8)}
+
+
+def meso_particles(x: np.ndarray, xc: float, B: float, H: float) -> list[int]:
+    """Particles nearest to the six tracked points (mid-plane in y), for the meso-scale output."""
+    ym = 0.5 * (x[:, 1].min() + x[:, 1].max())
+    ids = []
+    for dxb, zh in MESO_POINTS.values():
+        target = np.array([xc + dxb * B, ym, zh * H])
+        ids.append(int(np.argmin(np.sum((x - target) ** 2, axis=1))))
+    return ids
 
 
 def _phi(case: Case) -> float:
