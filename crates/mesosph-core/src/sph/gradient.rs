@@ -53,13 +53,7 @@ pub fn velocity_gradient<K: Kernel>(
             let pb = &packed[b as usize];
             let dv = [pb[3] - pa[3], pb[4] - pa[4], pb[5] - pa[5]];
             // x_ab at mid-step: x_a − x_b + ½Δt (v_b − v_a)
-            let mut xab = [pa[0] - pb[0] + dv[0] * half_dt, pa[1] - pb[1] + dv[1] * half_dt, pa[2] - pb[2] + dv[2] * half_dt];
-            if s != 0 {
-                let (sx, sy) = crate::neighbors::decode_shift(s);
-                xab[0] -= sx * g.lens[0];
-                xab[1] -= sy * g.lens[1];
-            }
-            let r2 = xab[0] * xab[0] + xab[1] * xab[1] + xab[2] * xab[2];
+            let (xab, r2) = g.packed_xab(pa, pb, s, [dv[0] * half_dt, dv[1] * half_dt, dv[2] * half_dt]);
             if r2 >= k.support2 || r2 == 0.0 {
                 continue;
             }

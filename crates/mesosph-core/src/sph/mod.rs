@@ -22,6 +22,19 @@ pub struct PairGeometry<'a> {
 }
 
 impl PairGeometry<'_> {
+    /// x_ab from packed positions `pa`, `pb` (first three entries), periodic image `shift`
+    /// and an offset `off` (e.g. ½Δt v_ab for the mid-step geometry); returns (x_ab, r²).
+    #[inline(always)]
+    pub fn packed_xab(&self, pa: &[f64], pb: &[f64], shift: i8, off: [f64; 3]) -> ([f64; 3], f64) {
+        let mut d = [pa[0] - pb[0] + off[0], pa[1] - pb[1] + off[1], pa[2] - pb[2] + off[2]];
+        if shift != 0 {
+            let (sx, sy) = crate::neighbors::decode_shift(shift);
+            d[0] -= sx * self.lens[0];
+            d[1] -= sy * self.lens[1];
+        }
+        (d, d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    }
+
     /// x_ab = x_a − x_b (with the periodic image of b).
     #[inline]
     pub fn x_ab(&self, a: usize, b: u32, shift: i8) -> Vec3 {

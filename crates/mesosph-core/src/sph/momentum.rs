@@ -52,13 +52,7 @@ pub fn accelerations<K: Kernel>(kernel: K, g: PairGeometry<'_>, packed: &[Packed
         for (&b, &s) in idx.iter().zip(sh) {
             let bi = b as usize;
             let pb = &packed[bi];
-            let mut xab = [pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]];
-            if s != 0 {
-                let (sx, sy) = crate::neighbors::decode_shift(s);
-                xab[0] -= sx * g.lens[0];
-                xab[1] -= sy * g.lens[1];
-            }
-            let r2 = xab[0] * xab[0] + xab[1] * xab[1] + xab[2] * xab[2];
+            let (xab, r2) = g.packed_xab(pa, pb, s, [0.0; 3]);
             if r2 >= k.support2 || r2 == 0.0 {
                 continue;
             }
