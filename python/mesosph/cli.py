@@ -1,4 +1,4 @@
-"""Command line: ``mesosph run | validate | bench | validate-case``.
+"""Command line: ``mesosph run | validate | bench | validate-case | report | compare | sweep``.
 
 Bad input exits with status 2 and a message naming the key path; never a traceback.
 """
@@ -102,6 +102,36 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+    from .sweep.execute import check_threads
+
+    check_threads(args.threads_per_run, args.workers)
+    sweep = load_sweep(args.sweep)
+    runs = sweep.by_name(args.only).runs if args.only else sweep.runs
+    print(f"sweep: {len(sweep.runs)} runs validated; {len(runs)} to do -> {args.out}")
+    if args.dry_run:
+        for r in runs:
+            print(f"  {r.name}")
+        return 0
+    try:
+        res = run_sweep(sweep, Path(args.out), scheduler=args.scheduler, workers=args.workers,
+                        threads_per_run=args.threads_per_run, retry_failed=args.retry_failed,
+                        only=args.only, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print("mesosph: sweep interrupted; run the same command again to resume", file=sys.stderr)
+        return 130
+    print(f"done {res.count('done')}/{len(runs)}, failed {res.count('failed')}; summary: {res.summary_csv}")
+    for name, rec in res.records.items():
+        if rec["status"] == "failed":
+            print(f"  failed: {name}: {rec.get('error', '').splitlines()[0] if rec.get('error') else ''}", file=sys.stderr)
+    for note in res.notes:
+        print(f"  note: {note}")
+    for f in res.figures:
+        print(f"  figure: {f}")
+    return 3 if res.count("failed") else 0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="mesosph", description="Multi-scale SPH–FEM simulator for soil–structure interaction")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -138,6 +168,17 @@ def main(argv=None) -> int:
     cp.add_argument("run_dirs", nargs="+")
     cp.add_argument("--out", default="runs/compare")
     cp.set_defaults(func=cmd_compare)
+    sw = sub.add_parser("sweep", help="run a parameter sweep (base case x grid of overrides) on Dask")
+    sw.add_argument("sweep", help="SWEEP.toml")
+    sw.add_argument("--out", required=True, help="sweep folder (one run folder per combination)")
+    sw.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://HOST:8786")
+    sw.add_argument("--workers", type=int, help="local workers (default: cores // threads-per-run)")
+    sw.add_argument("--threads-per-run", type=int, default=1, help="threads of each run (default 1)")
+    sw.add_argument("--retry-failed", action="store_true", help="run again the runs recorded as failed")
+    sw.add_argument("--only", nargs="+", metavar="RUN", help="run only these runs (folder names)")
+    sw.add_argument("--dry-run", action="store_true", help="validate and list the runs, run nothing")
+    sw.add_argument("--no-progress", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
     args = p.parse_args(argv)
     try:
         return args.func(args)
