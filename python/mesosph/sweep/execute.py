@@ -43,14 +43,14 @@ def default_workers(threads_per_run: int) -> int:
     return max(1, cores // max(1, threads_per_run))
 
 
-def _client(stack: ExitStack, scheduler: str | None, workers: int | None, threads_per_run: int, dashboard: bool):
+def _client(stack: ExitStack, scheduler: str | None, workers: int | None, threads_per_run: int):
     from distributed import Client, LocalCluster
 
     if scheduler:
         return stack.enter_context(Client(scheduler))
     cluster = stack.enter_context(LocalCluster(
         n_workers=workers or default_workers(threads_per_run), threads_per_worker=1, processes=True,
-        dashboard_address=":0" if dashboard else None, silence_logs=logging.ERROR))
+        dashboard_address=":0", silence_logs=logging.ERROR))
     return stack.enter_context(Client(cluster))
 
 
@@ -70,18 +70,27 @@ class _Live:
         self.p.start()
         self.task = self.p.add_task("sweep", total=total, completed=skipped, info="", eta="?")
 
+    def note(self, text: str) -> None:
+        if self.p:
+            self.p.console.print(text)
+
     def update(self, done: int, failed: int, running: int, finished_here: int) -> None:
         if not self.p:
             return
         left = self.total - done - failed
         el = time.perf_counter() - self.t0
-        eta = "?" if finished_here == 0 else time.strftime("%H:%M:%S", time.gmtime(el / finished_here * left))
+        eta = "?" if finished_here == 0 else _hms(el / finished_here * left)
         info = f"done {done} · running {running} · failed {failed} · queued {max(0, left - running)}"
-        self.p.update(self.task, completed=done + failed, info=info, eta=eta if left else "0:00:00")
+        self.p.update(self.task, completed=done + failed, info=info, eta=eta if left else _hms(0))
 
     def close(self) -> None:
         if self.p:
             self.p.stop()
+
+
+def _hms(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
 
 
 def run_sweep(sweep: Sweep, out: str | os.PathLike, *, scheduler: str | None = None, workers: int | None = None,
@@ -120,8 +129,10 @@ def run_sweep(sweep: Sweep, out: str | os.PathLike, *, scheduler: str | None = N
     try:
         if todo:
             with ExitStack() as stack:
-                client = _client(stack, scheduler, workers, threads_per_run, progress)
+                client = _client(stack, scheduler, workers, threads_per_run)
                 client.subscribe_topic(TOPIC, events.put)
+                live.note(f"{len(todo)} runs on {len(client.nthreads())} workers; dashboard {client.dashboard_link}")
+                live.update(result.count("done"), result.count("failed"), 0, 0)
                 futures = {client.submit(run_one, r.case, str(out / r.name), threads_per_run, retry_failed=retry_failed,
                                          max_chunks=max_chunks, key=f"mesosph-run-{r.name}-{r.sha256[:12]}"): r
                            for r in todo}
