@@ -121,6 +121,9 @@ def cmd_sweep(args) -> int:
     except KeyboardInterrupt:
         print("mesosph: sweep interrupted; run the same command again to resume", file=sys.stderr)
         return 130
+    except OSError as e:  # scheduler unreachable
+        print(f"mesosph: cannot reach the Dask scheduler {args.scheduler}: {e}", file=sys.stderr)
+        return 2
     print(f"done {res.count('done')}/{len(runs)}, failed {res.count('failed')}; summary: {res.summary_csv}")
     for name, rec in res.records.items():
         if rec["status"] == "failed":

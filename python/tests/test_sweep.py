@@ -180,7 +180,7 @@ def test_trapdoor_summary_and_comparison_figures(tmp_path):
 
     runs = []
     for hb in (1.0, 2.0):
-        for phi, rho_min, lam in ((10.0, 0.4, 2.0), (30.0, 0.2, 1.0)):
+        for phi, rho_min, lam in ((10.0, 0.4 / hb, 2.0 * hb), (30.0, 0.2 / hb, 1.0 * hb)):
             name = f"h_over_b={hb:g}__phi_g_deg={phi:g}"
             case = SyntheticCase(H_over_B=hb, rho_min=rho_min, lambda_rec=lam, spacing=0.03, snapshot_Deltas=(0.0, 0.2))
             write_synthetic_run(tmp_path / name, case)
@@ -193,8 +193,8 @@ def test_trapdoor_summary_and_comparison_figures(tmp_path):
     sweep = Sweep(runs, ["scenario.h_over_b", "material.phi_g_deg"])
     csv_path, figs, notes = write_summary(sweep, tmp_path)
     rows = read_summary(csv_path)
-    assert [float(r["rho_min"]) for r in rows] == pytest.approx([0.4, 0.2, 0.4, 0.2], abs=1e-6)
-    assert [float(r["lambda_rec"]) for r in rows] == pytest.approx([2.0, 1.0, 2.0, 1.0], rel=1e-3)
+    assert [float(r["rho_min"]) for r in rows] == pytest.approx([0.4, 0.2, 0.2, 0.1], abs=1e-6)
+    assert [float(r["lambda_rec"]) for r in rows] == pytest.approx([2.0, 1.0, 4.0, 2.0], rel=1e-3)
     assert all(r["pattern"] == "equal" and r["Hc_over_B"] == "1.5" and r["status"] == "done" for r in rows)
     assert sorted(p.name for p in figs) == ["grc_by_H_over_B.png", "grc_by_phi_g.png", "rho_min_lambda_rec_vs_phi_g.png"]
     assert all(p.stat().st_size > 10_000 for p in figs) and not notes

@@ -10,6 +10,7 @@ import logging
 import os
 import queue
 import time
+import uuid
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -133,8 +134,9 @@ def run_sweep(sweep: Sweep, out: str | os.PathLike, *, scheduler: str | None = N
                 client.subscribe_topic(TOPIC, events.put)
                 live.note(f"{len(todo)} runs on {len(client.nthreads())} workers; dashboard {client.dashboard_link}")
                 live.update(result.count("done"), result.count("failed"), 0, 0)
+                token = uuid.uuid4().hex[:8]  # fresh keys: never a result cached from another session
                 futures = {client.submit(run_one, r.case, str(out / r.name), threads_per_run, retry_failed=retry_failed,
-                                         max_chunks=max_chunks, key=f"mesosph-run-{r.name}-{r.sha256[:12]}"): r
+                                         max_chunks=max_chunks, key=f"mesosph-run-{r.name}-{r.sha256[:8]}-{token}"): r
                            for r in todo}
                 result.stopped = _watch(futures, records, events, live, out, stop_after, wait)
                 if result.stopped:

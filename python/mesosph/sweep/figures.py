@@ -92,8 +92,8 @@ def plot_grc_groups(curves: list[dict], group: str, within: str):
             ax.legend(loc="lower right")
         for ax in axes[n:]:
             ax.set_visible(False)
-        fig.supxlabel("normalized door displacement Δ = δz/B (%)")
-        fig.supylabel("arching ratio ρ (–)")
+        fig.supxlabel("normalized door displacement Δ = δz/B (%)", fontsize=9)
+        fig.supylabel("arching ratio ρ (–)", fontsize=9)
         return fig
 
     return draw()
