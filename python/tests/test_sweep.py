@@ -13,7 +13,17 @@ import pytest
 
 from mesosph.cli import main
 from mesosph.outputs import read_series
-from mesosph.sweep import DONE, FAILED, RunSpec, Sweep, SweepError, load_sweep, parse_sweep, read_summary, run_sweep
+from mesosph.sweep import (
+    DONE,
+    FAILED,
+    RunSpec,
+    Sweep,
+    SweepError,
+    load_sweep,
+    parse_sweep,
+    read_summary,
+    run_sweep,
+)
 from mesosph.sweep.spec import format_value
 from mesosph.sweep.summary import write_summary
 

@@ -129,8 +129,9 @@ def sweep_figures(sweep, out: Path, rows: list[dict]) -> tuple[list[Path], list[
     curves, missing = trapdoor_curves(sweep, out, rows)
     notes = []
     if missing and not curves:
-        return [], [f"figures skipped: no finished run has trapdoor results (grc.csv + geometry in summary.json); "
-                    f"{len(missing)} run(s) without them"]
+        note = (f"figures skipped: no finished run has trapdoor results (grc.csv + geometry in summary.json); "
+                f"{len(missing)} run(s) without them")
+        return [], [note]
     if not curves:
         return [], ["figures skipped: no finished runs yet"]
     if missing:

@@ -52,7 +52,7 @@ class Sweep:
     #: the parameter key paths, in column order (explicit runs first, then the grid)
     keys: list[str] = field(default_factory=list)
 
-    def by_name(self, names) -> "Sweep":
+    def by_name(self, names) -> Sweep:
         """The sub-sweep of the named runs (unknown names raise :class:`SweepError`)."""
         names = list(names)
         known = {r.name for r in self.runs}
