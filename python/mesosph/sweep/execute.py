@@ -175,7 +175,9 @@ def _watch(futures: dict, records: dict, events: queue.Queue, live: _Live, out: 
             r = futures[f]
             try:
                 rec = f.result()
-            except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: the worker died under the run
+            except KeyboardInterrupt:
+                raise
+            except BaseException as e:  # noqa: BLE001 - e.g. KilledWorker, or cancelled from the dashboard
                 rec = record_failure(out / r.name, r.sha256, e)
             records[r.name] = rec
             finished_here += rec["how"] != "skipped"

@@ -78,6 +78,7 @@ def record_failure(out: Path, sha: str, error: BaseException | str, run_time_s: 
     """Write ``sweep_failed.json`` and return the task record."""
     kind = type(error).__name__ if isinstance(error, BaseException) else "Error"
     msg = str(error) or kind
+    out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / FAILED, {"case_sha256": sha, "kind": kind, "error": msg, "run_time_s": run_time_s,
                                      "failed": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "traceback": tb})
     return {"run": out.name, "status": "failed", "how": "failed", "error": msg, "run_time_s": run_time_s}
