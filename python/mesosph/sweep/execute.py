@@ -117,7 +117,7 @@ def run_sweep(sweep: Sweep, out: str | os.PathLike, *, scheduler: str | None = N
 
     from .summary import write_summary
 
-    out = Path(out)
+    out = Path(out).absolute()  # workers may run elsewhere (another cwd, same file system)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "sweep.json", {"keys": sweep.keys, "runs": [
         {"name": r.name, "params": r.params, "case_sha256": r.sha256} for r in sweep.runs]})
