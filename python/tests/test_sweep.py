@@ -208,3 +208,7 @@ def test_trapdoor_summary_and_comparison_figures(tmp_path):
     assert all(r["pattern"] == "equal" and r["Hc_over_B"] == "1.5" and r["status"] == "done" for r in rows)
     assert sorted(p.name for p in figs) == ["grc_by_H_over_B.png", "grc_by_phi_g.png", "rho_min_lambda_rec_vs_phi_g.png"]
     assert all(p.stat().st_size > 10_000 for p in figs) and not notes
+    from mesosph.sweep.figures import _H_over_B
+
+    assert _H_over_B({}, {}, {"geometry": {"H": 0.3, "B": 0.15}}) == 2.0  # the Runner's nested geometry
+    assert _H_over_B({}, {"scenario": {"h_over_b": 3}}, {"H": 0.3, "B": 0.15}) == 3.0

@@ -4,7 +4,7 @@
 * ``grc_by_phi_g``    – one panel per φg, a GRC per H/B;
 * ``rho_min_lambda_rec_vs_phi_g`` – ρmin and λrec against φg, a line per H/B (Fig. 15b).
 
-Runs without a ground reaction curve (e.g. column runs) are left out with a note.
+Runs without a ground reaction curve ``grc.csv`` (e.g. column runs) are left out with a note.
 """
 
 from __future__ import annotations
@@ -32,22 +32,36 @@ def _lookup(params: dict, case: dict, keys) -> float | None:
     return None
 
 
+def _H_over_B(params: dict, case: dict, summary: dict) -> float | None:
+    """H/B from a sweep parameter, the case, or the geometry in summary.json (top level or nested)."""
+    v = _lookup(params, case, HB_KEYS)
+    if v is None:
+        for g in (summary, summary.get("geometry")):
+            if isinstance(g, dict) and g.get("B") and g.get("H"):
+                v = float(g["H"]) / float(g["B"])
+                break
+    return None if v is None else round(v, 6)
+
+
 def trapdoor_curves(sweep, out: Path, rows: list[dict]) -> tuple[list[dict], list[str]]:
     """Finished runs with a GRC: ``{name, H_over_B, phi_g, Delta, rho, rho_min, lambda_rec}``."""
-    from ..post.rundir import RunFolderError, load_run
+    import json
+
+    from ..post.rundir import RunFolderError, read_grc
 
     curves, missing = [], []
     for run, row in zip(sweep.runs, rows):
         if row["status"] != "done":
             continue
+        folder = Path(out) / run.name
         try:
-            r = load_run(Path(out) / run.name)
-        except RunFolderError:
+            grc = read_grc(folder / "grc.csv")
+            summary = json.loads((folder / "summary.json").read_text())
+        except (RunFolderError, OSError, ValueError):
             missing.append(run.name)
             continue
-        hb = _lookup(run.params, run.case, HB_KEYS) or r.geometry.H / r.geometry.B
-        curves.append({"name": run.name, "H_over_B": round(hb, 6), "phi_g": _lookup(run.params, run.case, PHI_KEYS),
-                       "Delta": r.grc["Delta"], "rho": r.grc["rho"],
+        curves.append({"name": run.name, "H_over_B": _H_over_B(run.params, run.case, summary),
+                       "phi_g": _lookup(run.params, run.case, PHI_KEYS), "Delta": grc["Delta"], "rho": grc["rho"],
                        "rho_min": _num(row.get("rho_min")), "lambda_rec": _num(row.get("lambda_rec"))})
     return curves, missing
 
@@ -107,11 +121,11 @@ def plot_rho_min_lambda(curves: list[dict]):
     def draw():
         fig = new_figure(7.0, 3.0)
         a, b = fig.subplots(1, 2)
-        for hb in sorted({c["H_over_B"] for c in curves}):
+        for hb in sorted({c["H_over_B"] for c in curves}, key=lambda v: (v is None, v or 0)):
             cs = sorted((c for c in curves if c["H_over_B"] == hb), key=lambda c: c["phi_g"])
             phi = np.array([c["phi_g"] for c in cs], float)
-            a.plot(phi, [c["rho_min"] for c in cs], "o-", ms=4, label=f"H/B = {hb:g}")
-            b.plot(phi, [c["lambda_rec"] for c in cs], "s-", ms=4, label=f"H/B = {hb:g}")
+            a.plot(phi, [c["rho_min"] for c in cs], "o-", ms=4, label=_label(hb, "H/B"))
+            b.plot(phi, [c["lambda_rec"] for c in cs], "s-", ms=4, label=_label(hb, "H/B"))
         a.set_ylabel("minimum arching ratio ρmin (–)")
         b.set_ylabel("load recovery index λrec (–)")
         for ax in (a, b):
@@ -129,7 +143,7 @@ def sweep_figures(sweep, out: Path, rows: list[dict]) -> tuple[list[Path], list[
     curves, missing = trapdoor_curves(sweep, out, rows)
     notes = []
     if missing and not curves:
-        note = (f"figures skipped: no finished run has trapdoor results (grc.csv + geometry in summary.json); "
+        note = (f"figures skipped: no finished run has trapdoor results (grc.csv with Delta and rho); "
                 f"{len(missing)} run(s) without them")
         return [], [note]
     if not curves:
