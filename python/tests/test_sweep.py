@@ -130,6 +130,8 @@ def test_interrupted_sweep_resumes_without_redoing_finished_runs(scheduler, tmp_
     changed["base"]["output"]["snapshot_every"] = 0.1
     res = run_sweep(parse_sweep(changed).by_name([a]), tmp_path, scheduler=scheduler, progress=False)
     assert res.records[a]["how"] == "fresh" and mtimes(tmp_path, [a])[a] != first[a]
+    write_summary(sweep, tmp_path, figures=False)  # seen from the original sweep, a is now outdated
+    assert [r["status"] for r in read_summary(tmp_path / "summary.csv")] == ["outdated", "done", "done", "done"]
 
 
 def test_run_failing_at_run_time_is_recorded_and_others_finish(scheduler, tmp_path):

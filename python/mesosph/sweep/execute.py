@@ -51,7 +51,8 @@ def _client(stack: ExitStack, scheduler: str | None, workers: int | None, thread
         return stack.enter_context(Client(scheduler))
     cluster = stack.enter_context(LocalCluster(
         n_workers=workers or default_workers(threads_per_run), threads_per_worker=1, processes=True,
-        dashboard_address=":0", silence_logs=logging.ERROR))
+        # a run's memory is the solver's, not Dask data: no per-worker share, no nanny kill at 95 %
+        memory_limit=0, dashboard_address=":0", silence_logs=logging.ERROR))
     return stack.enter_context(Client(cluster))
 
 
@@ -79,7 +80,13 @@ class _Live:
 
     def note(self, text: str) -> None:
         if self.p:
-            self.p.console.print(text)
+            self.p.console.print(text, markup=False, highlight=False)
+
+    def run_note(self, name: str, rec: dict) -> None:
+        """One line per finished run: status, name, how, time (and the error's first line)."""
+        err = (rec.get("error") or "").splitlines()
+        tail = f": {err[0]}" if rec["status"] == "failed" and err else ""
+        self.note(f"{rec['status']:<11} {name} ({rec['how']}, {rec.get('run_time_s') or 0:.1f} s){tail}")
 
     def update(self, done: int, failed: int, running: int, finished_here: int) -> None:
         if not self.p:
@@ -181,6 +188,8 @@ def _watch(futures: dict, records: dict, events: queue.Queue, live: _Live, out: 
                 rec = record_failure(out / r.name, r.sha256, e)
             records[r.name] = rec
             finished_here += rec["how"] != "skipped"
+            if rec["how"] != "skipped":
+                live.run_note(r.name, rec)
         s = [rec["status"] for rec in records.values()]
         running = len(started - set(records))
         live.update(s.count("done"), s.count("failed"), running, finished_here)

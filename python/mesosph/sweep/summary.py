@@ -39,12 +39,15 @@ def _grc_results(run_dir: Path) -> dict:
 
 
 def status_of(run_dir: Path, sha: str) -> str:
-    """done / failed / interrupted / not run, from the markers and checkpoint of a run folder."""
+    """done / failed / interrupted / outdated / not run, from the markers and checkpoint of a run
+    folder (outdated: finished or failed for another case than the sweep's)."""
     done, failed = read_marker(run_dir / DONE), read_marker(run_dir / FAILED)
     if done and done.get("case_sha256") == sha:
         return "done"
     if failed and failed.get("case_sha256") == sha:
         return "failed"
+    if done or failed:
+        return "outdated"
     if (run_dir / "checkpoint" / "latest.json").exists():
         return "interrupted"
     return "not run"
