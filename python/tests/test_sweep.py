@@ -187,30 +187,35 @@ def test_cli_sweep_against_a_scheduler(scheduler, tmp_path, capsys):
 
 
 def test_trapdoor_summary_and_comparison_figures(tmp_path):
-    # synthetic trapdoor folders with known GRCs stand in for solver runs
+    # synthetic trapdoor folders with known GRCs and settlement fields stand in for solver runs
     from mesosph.post.synthetic import SyntheticCase, write_synthetic_run
+    from mesosph.sweep.figures import _H_over_B
+    from mesosph.sweep.task import trapdoor_post
 
     runs = []
-    for hb in (1.0, 2.0):
+    for hb, pattern in ((1.0, "trapezoid"), (2.0, "equal")):
         for phi, rho_min, lam in ((10.0, 0.4 / hb, 2.0 * hb), (30.0, 0.2 / hb, 1.0 * hb)):
             name = f"h_over_b={hb:g}__phi_g_deg={phi:g}"
-            case = SyntheticCase(H_over_B=hb, rho_min=rho_min, lambda_rec=lam, spacing=0.03, snapshot_Deltas=(0.0, 0.2))
+            case = SyntheticCase(pattern=pattern, H_over_B=hb, Hm_over_B=1.5, rho_min=rho_min, lambda_rec=lam,
+                                 spacing=0.03, snapshot_Deltas=(0.0, 0.2))
             write_synthetic_run(tmp_path / name, case)
             summary = json.loads((tmp_path / name / "summary.json").read_text())
             for k in ("rho_min", "lambda_rec"):  # the numbers must come from grc.csv
                 summary.pop(k)
-            (tmp_path / name / "summary.json").write_text(json.dumps({**summary, "Hc_over_B": 1.5, "pattern": "equal"}))
-            (tmp_path / name / DONE).write_text(json.dumps({"case_sha256": name, "run_time_s": 2.0}))
+            (tmp_path / name / "summary.json").write_text(json.dumps(summary))
+            marker = {"case_sha256": name, "run_time_s": 2.0, "post": trapdoor_post(tmp_path / name)}
+            (tmp_path / name / DONE).write_text(json.dumps(marker))
             runs.append(RunSpec(name, {"scenario.h_over_b": hb, "material.phi_g_deg": phi}, {}, name))
     sweep = Sweep(runs, ["scenario.h_over_b", "material.phi_g_deg"])
     csv_path, figs, notes = write_summary(sweep, tmp_path)
     rows = read_summary(csv_path)
     assert [float(r["rho_min"]) for r in rows] == pytest.approx([0.4, 0.2, 0.2, 0.1], abs=1e-6)
     assert [float(r["lambda_rec"]) for r in rows] == pytest.approx([2.0, 1.0, 4.0, 2.0], rel=1e-3)
-    assert all(r["pattern"] == "equal" and r["Hc_over_B"] == "1.5" and r["status"] == "done" for r in rows)
+    assert [r["pattern"] for r in rows] == ["trapezoid"] * 2 + ["equal settlement"] * 2
+    assert all(0.5 < float(r["Hc_over_B"]) < 1.5 for r in rows[2:])  # the ESP lies below Hm = 1.5 B
+    assert all(r["status"] == "done" and "post_error" not in r for r in rows)
     assert sorted(p.name for p in figs) == ["grc_by_H_over_B.png", "grc_by_phi_g.png", "rho_min_lambda_rec_vs_phi_g.png"]
     assert all(p.stat().st_size > 10_000 for p in figs) and not notes
-    from mesosph.sweep.figures import _H_over_B
-
     assert _H_over_B({}, {}, {"geometry": {"H": 0.3, "B": 0.15}}) == 2.0  # the Runner's nested geometry
     assert _H_over_B({}, {"scenario": {"h_over_b": 3}}, {"H": 0.3, "B": 0.15}) == 3.0
+    assert trapdoor_post(tmp_path / "nowhere") == {}

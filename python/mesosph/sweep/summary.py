@@ -58,10 +58,13 @@ def run_row(sweep_keys: list[str], run, run_dir: Path) -> dict:
     status = status_of(run_dir, run.sha256)
     row: dict = {"run": run.name, **{k: run.params.get(k) for k in sweep_keys}}
     s = _summary(run_dir) if status == "done" else {}
+    marker = read_marker(run_dir / (DONE if status == "done" else FAILED)) or {}
+    post = marker.get("post") or {}
     grc = {} if not s or all(k in s for k in RESULT_KEYS[:5]) else _grc_results(run_dir)
     for k in RESULT_KEYS:
-        row[k] = s.get(k, grc.get(k))
-    marker = read_marker(run_dir / (DONE if status == "done" else FAILED)) or {}
+        row[k] = s.get(k, post.get(k, grc.get(k)))
+    if post.get("post_error"):
+        row["post_error"] = post["post_error"]
     row["run_time_s"] = s.get("wall_time_s", marker.get("run_time_s")) if status in ("done", "failed") else None
     row["status"] = status
     row["error"] = " | ".join(str(marker.get("error", "")).splitlines()) if status == "failed" else ""

@@ -4,6 +4,7 @@
 any Dask worker that sees the same file system. Its markers make a sweep resumable:
 
 * ``sweep_done.json``   – finished; holds the sha256 of the resolved case (skip if unchanged)
+  and, for trapdoor runs, Hc/B and the deformation pattern (``post``)
 * ``sweep_failed.json`` – failed; holds the error message (not retried unless asked)
 * ``checkpoint/latest.json`` without a done marker – interrupted; resumed if the case is unchanged
 """
@@ -84,6 +85,22 @@ def record_failure(out: Path, sha: str, error: BaseException | str, run_time_s: 
     return {"run": out.name, "status": "failed", "how": "failed", "error": msg, "run_time_s": run_time_s}
 
 
+def trapdoor_post(out: Path) -> dict:
+    """Hc/B and the deformation pattern of a finished trapdoor run (last snapshot, ``mesosph.post``);
+    empty for runs without a GRC, ``{"post_error": ...}`` when the analysis fails."""
+    if not (out / "grc.csv").is_file():
+        return {}
+    try:
+        from ..post.fields import deformation_pattern
+        from ..post.rundir import load_run
+
+        run = load_run(out)
+        pr = deformation_pattern(run.snapshot(-1), run.geometry)
+        return {"Hc_over_B": pr.Hc / run.geometry.B, "pattern": pr.pattern}
+    except Exception as e:  # noqa: BLE001 - a post-processing problem must not fail the run
+        return {"post_error": f"{type(e).__name__}: {e}"}
+
+
 def run_one(case: dict, out_dir: str, threads: int | None = None, *, retry_failed: bool = False,
             max_chunks: int | None = None) -> dict:
     """Run one resolved case in ``out_dir``; returns ``{run, status, how, run_time_s, error}``.
@@ -122,5 +139,6 @@ def run_one(case: dict, out_dir: str, threads: int | None = None, *, retry_faile
     if summary is None:
         return {"run": out.name, "status": "interrupted", "how": how, "error": "", "run_time_s": dt}
     atomic_write_json(out / DONE, {"case_sha256": sha, "how": how, "run_time_s": summary.get("wall_time_s", dt),
-                                   "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+                                   "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                                   "post": trapdoor_post(out)})
     return {"run": out.name, "status": "done", "how": how, "error": "", "run_time_s": summary.get("wall_time_s", dt)}
