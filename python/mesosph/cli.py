@@ -109,7 +109,8 @@ def cmd_sweep(args) -> int:
     check_threads(args.threads_per_run, args.workers)
     sweep = load_sweep(args.sweep)
     runs = sweep.by_name(args.only).runs if args.only else sweep.runs
-    print(f"sweep: {len(sweep.runs)} runs validated; {len(runs)} to do -> {args.out}")
+    chosen = f" ({len(runs)} selected)" if args.only else ""
+    print(f"sweep: {len(sweep.runs)} runs validated{chosen} -> {args.out}")
     if args.dry_run:
         for r in runs:
             print(f"  {r.name}")
@@ -124,7 +125,9 @@ def cmd_sweep(args) -> int:
     except OSError as e:  # scheduler unreachable
         print(f"mesosph: cannot reach the Dask scheduler {args.scheduler}: {e}", file=sys.stderr)
         return 2
-    print(f"done {res.count('done')}/{len(runs)}, failed {res.count('failed')}; summary: {res.summary_csv}")
+    skipped = sum(r["how"] == "skipped" for r in res.records.values())
+    print(f"done {res.count('done')}/{len(runs)}, failed {res.count('failed')} ({skipped} already finished before); "
+          f"summary: {res.summary_csv}")
     for name, rec in res.records.items():
         if rec["status"] == "failed":
             print(f"  failed: {name}: {rec.get('error', '').splitlines()[0] if rec.get('error') else ''}", file=sys.stderr)

@@ -103,7 +103,7 @@ def plot_grc_groups(curves: list[dict], group: str, within: str):
             ax.set_title(f"({chr(97 + list(groups).index(g))}) {_label(g, names[group])}")
             ax.set_xlim(left=0.0)
             ax.set_ylim(bottom=0.0)
-            ax.legend(loc="lower right")
+            ax.legend(loc="upper right")
         for ax in axes[n:]:
             ax.set_visible(False)
         fig.supxlabel("normalized door displacement Δ = δz/B (%)", fontsize=9)
