@@ -10,3 +10,4 @@
 
 pub mod math;
 pub mod material;
+pub mod fem;

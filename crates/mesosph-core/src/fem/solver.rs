@@ -1,0 +1,516 @@
+//! The explicit structure: lumped mass, internal force, central-difference update, critical
+//! time step and sub-cycling (`sph-fem.md` §B4, §E1).
+//!
+//! **Update.** Central difference written in its kick–drift–kick form (identical to the
+//! classical half-step-velocity scheme for a constant step, and exact under a change of step
+//! between outer steps):
+//! v^{n+½} = vⁿ + ½Δt aⁿ,  u^{n+1} = uⁿ + Δt v^{n+½},  a^{n+1} = M⁻¹(f_int(u^{n+1}) + f_ext + M g) − α v^{n+½},
+//! v^{n+1} = v^{n+½} + ½Δt a^{n+1}. α ≥ 0 is optional mass-proportional damping (dynamic
+//! relaxation); keep it 0 in the loading stage (`sph-fem.md` §E2 item 8).
+//!
+//! **Lumped mass.** Row-sum of the consistent mass: m_a = Σ_gp ρ N_a(gp) w det J.
+//!
+//! **Critical step.** Δt_crit = min_e min(L_e / c_d, 2/ω_e) with c_d = √((λ+2G)/ρ),
+//! L_e = V_e / A_max,e (LS-DYNA's solid length) and ω_e the largest eigenfrequency of the
+//! element's M_e⁻¹K_e (power iteration at set-up; by the element eigenvalue inequality it
+//! bounds the mesh's highest frequency). The step used is `safety × Δt_crit`, safety = 0.9 by
+//! default (LS-DYNA's TSSFAC default; Abaqus/Explicit uses a similar margin).
+//!
+//! **Sub-cycling.** [`Structure::advance`] splits one outer (SPH) step into
+//! n = ⌈Δt_outer / (safety Δt_crit)⌉ equal sub-steps with the external (contact) forces held.
+//!
+//! **Determinism.** Element forces are computed in parallel into per-element slots and
+//! gathered per node in a fixed (node, element, local node) order: results do not depend on
+//! the thread count.
+
+use super::hex8::{gauss_points, shape, Hex8Geometry};
+use super::mesh::Mesh;
+use super::motion::{Dof, MotionConfig, SupportConfig};
+use super::FemMaterial;
+use crate::math::{Sym3, Vec3};
+use rayon::prelude::*;
+
+/// What drives a constrained degree of freedom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Drive {
+    Fixed,
+    Motion(usize),
+}
+
+/// One constrained degree of freedom.
+#[derive(Clone, Copy, Debug)]
+struct Constraint {
+    node: usize,
+    dof: usize,
+    drive: Drive,
+}
+
+/// A hexahedral linear-elastic structure with its state (plain data + pre-sized scratch).
+#[derive(Clone, Debug)]
+pub struct Structure {
+    pub mesh: Mesh,
+    pub material: FemMaterial,
+    lambda: f64,
+    shear: f64,
+    geom: Vec<Hex8Geometry>,
+    mass: Vec<f64>,
+    u: Vec<Vec3>,
+    v: Vec<Vec3>,
+    a: Vec<Vec3>,
+    x: Vec<Vec3>,
+    f_int: Vec<Vec3>,
+    f_ext: Vec<Vec3>,
+    elem_f: Vec<[Vec3; 8]>,
+    stress: Vec<Sym3>,
+    // node → (element·8 + local) incidence, CSR, ordered by element
+    inc_off: Vec<usize>,
+    inc: Vec<usize>,
+    free: Vec<[bool; 3]>,
+    cons: Vec<Constraint>,
+    motions: Vec<MotionConfig>,
+    gravity: Vec3,
+    damping: f64,
+    safety: f64,
+    dt_crit: f64,
+    rigid: bool,
+    time: f64,
+    substeps: u64,
+}
+
+impl Structure {
+    /// Build from a mesh. `supports` and `motions` refer to the mesh's node sets; a motion
+    /// overrides a support on the same dof. With `rigid`, the whole body translates with the
+    /// motions' dofs (their node sets are only checked) and all other dofs are fixed.
+    pub fn new(
+        mesh: Mesh,
+        material: FemMaterial,
+        supports: &[SupportConfig],
+        motions: &[MotionConfig],
+        rigid: bool,
+        damping: f64,
+        safety: f64,
+    ) -> Result<Self, String> {
+        mesh.check()?;
+        let (young, nu, rho) = (material.young, material.poisson, material.density);
+        let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let shear = young / (2.0 * (1.0 + nu));
+        let nn = mesh.nodes.len();
+        let ne = mesh.elements.len();
+        let mut geom = Vec::with_capacity(ne);
+        let mut mass = vec![0.0; nn];
+        let gps = gauss_points();
+        for (e, conn) in mesh.elements.iter().enumerate() {
+            let xe: [Vec3; 8] = std::array::from_fn(|a| mesh.nodes[conn[a]]);
+            let g = Hex8Geometry::new(&xe, e).map_err(|err| format!("element {}: det J = {:e} <= 0 (inverted or degenerate)", err.element, err.det))?;
+            for (gp, xi) in gps.iter().enumerate() {
+                let n = shape(*xi);
+                for a in 0..8 {
+                    mass[conn[a]] += rho * n[a] * g.wdet[gp];
+                }
+            }
+            geom.push(g);
+        }
+        // incidence CSR in (node, element, local) order
+        let mut count = vec![0usize; nn + 1];
+        for conn in &mesh.elements {
+            for &n in conn {
+                count[n + 1] += 1;
+            }
+        }
+        for i in 0..nn {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut inc = vec![0usize; 8 * ne];
+        for (e, conn) in mesh.elements.iter().enumerate() {
+            for (a, &n) in conn.iter().enumerate() {
+                inc[fill[n]] = 8 * e + a;
+                fill[n] += 1;
+            }
+        }
+        // constraints: supports, then motions (later entries win)
+        let mut drive: Vec<[Option<Drive>; 3]> = vec![[None; 3]; nn];
+        let set = |name: &str| mesh.node_set(name).ok_or_else(|| format!("unknown node set '{name}'"));
+        for s in supports {
+            for &n in set(&s.node_set)? {
+                for d in &s.dofs {
+                    drive[n][d.index()] = Some(Drive::Fixed);
+                }
+            }
+        }
+        for (mi, m) in motions.iter().enumerate() {
+            let nodes: Vec<usize> = if rigid { (0..nn).collect() } else { set(&m.node_set)?.to_vec() };
+            for n in nodes {
+                for d in &m.dofs {
+                    drive[n][d.index()] = Some(Drive::Motion(mi));
+                }
+            }
+        }
+        if rigid {
+            for dn in drive.iter_mut() {
+                for d in dn.iter_mut() {
+                    d.get_or_insert(Drive::Fixed);
+                }
+            }
+        }
+        let mut cons = Vec::new();
+        let mut free = vec![[true; 3]; nn];
+        for (n, dn) in drive.iter().enumerate() {
+            for (d, dr) in dn.iter().enumerate() {
+                if let Some(dr) = dr {
+                    cons.push(Constraint { node: n, dof: d, drive: *dr });
+                    free[n][d] = false;
+                }
+            }
+        }
+        let mut s = Structure {
+            x: mesh.nodes.clone(),
+            mesh,
+            material,
+            lambda,
+            shear,
+            geom,
+            mass,
+            u: vec![Vec3::ZERO; nn],
+            v: vec![Vec3::ZERO; nn],
+            a: vec![Vec3::ZERO; nn],
+            f_int: vec![Vec3::ZERO; nn],
+            f_ext: vec![Vec3::ZERO; nn],
+            elem_f: vec![[Vec3::ZERO; 8]; ne],
+            stress: vec![Sym3::ZERO; ne],
+            inc_off: count,
+            inc,
+            free,
+            cons,
+            motions: motions.to_vec(),
+            gravity: Vec3::ZERO,
+            damping,
+            safety,
+            dt_crit: f64::INFINITY,
+            rigid,
+            time: 0.0,
+            substeps: 0,
+        };
+        s.dt_crit = s.compute_critical_step();
+        s.apply_constraint_velocities();
+        Ok(s)
+    }
+
+    fn compute_critical_step(&self) -> f64 {
+        let cd = self.dilatational_speed();
+        let (lambda, shear) = (self.lambda, self.shear);
+        let omegas: Vec<f64> = self
+            .mesh
+            .elements
+            .par_iter()
+            .zip(self.geom.par_iter())
+            .map(|(conn, g)| {
+                let me: [f64; 8] = element_lumped_mass(g, self.material.density);
+                let _ = conn;
+                element_max_frequency(g, &me, lambda, shear)
+            })
+            .collect();
+        self.geom
+            .iter()
+            .zip(omegas)
+            .map(|(g, w)| (g.length / cd).min(2.0 / w))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// c_d = √((λ + 2G)/ρ).
+    pub fn dilatational_speed(&self) -> f64 {
+        ((self.lambda + 2.0 * self.shear) / self.material.density).sqrt()
+    }
+    /// Bulk modulus K = λ + ⅔G (for the master penalty stiffness k1·K·s²/V).
+    pub fn bulk_modulus(&self) -> f64 {
+        self.lambda + 2.0 * self.shear / 3.0
+    }
+    /// Δt_crit (without the safety factor).
+    pub fn critical_step(&self) -> f64 {
+        self.dt_crit
+    }
+    /// The sub-step bound safety × Δt_crit (∞ for a rigid body).
+    pub fn stable_step(&self) -> f64 {
+        if self.rigid {
+            f64::INFINITY
+        } else {
+            self.safety * self.dt_crit
+        }
+    }
+    pub fn is_rigid(&self) -> bool {
+        self.rigid
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Total number of sub-steps taken.
+    pub fn substeps(&self) -> u64 {
+        self.substeps
+    }
+    /// Body force per unit mass (gravity) on the structure; zero by default.
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.gravity = g;
+        self.update_acceleration();
+    }
+    pub fn set_damping(&mut self, alpha: f64) {
+        self.damping = alpha;
+    }
+
+    // ---- plain accessors (VTU output, contact) ----
+    /// Reference node coordinates.
+    pub fn reference_positions(&self) -> &[Vec3] {
+        &self.mesh.nodes
+    }
+    /// Current node coordinates X + u.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.x
+    }
+    pub fn displacements(&self) -> &[Vec3] {
+        &self.u
+    }
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.v
+    }
+    pub fn masses(&self) -> &[f64] {
+        &self.mass
+    }
+    /// Connectivity in VTK_HEXAHEDRON (cell type 12) order.
+    pub fn connectivity(&self) -> &[[usize; 8]] {
+        &self.mesh.elements
+    }
+    /// Per-element Cauchy stress (mean over the 8 Gauss points), tension positive.
+    pub fn stresses(&self) -> &[Sym3] {
+        &self.stress
+    }
+    /// Reference element volumes.
+    pub fn element_volume(&self, e: usize) -> f64 {
+        self.geom[e].volume
+    }
+    pub fn internal_forces(&self) -> &[Vec3] {
+        &self.f_int
+    }
+    /// The external nodal forces currently held.
+    pub fn external_forces(&self) -> &[Vec3] {
+        &self.f_ext
+    }
+
+    /// Overwrite the state (tests, restart): displacement and velocity per node.
+    pub fn set_state(&mut self, u: &[Vec3], v: &[Vec3]) {
+        self.u.copy_from_slice(u);
+        self.v.copy_from_slice(v);
+        for i in 0..self.u.len() {
+            self.x[i] = self.mesh.nodes[i] + self.u[i];
+        }
+        self.compute_internal_force();
+        self.update_acceleration();
+    }
+
+    /// Hold new external nodal forces (e.g. contact) and refresh the acceleration.
+    pub fn set_external_forces(&mut self, f: &[Vec3]) {
+        self.f_ext.copy_from_slice(f);
+        self.update_acceleration();
+    }
+
+    /// Sub-cycle one outer step: n = ⌈dt_outer / stable_step⌉ equal sub-steps with the
+    /// external forces `f_ext` (one per node) held. Returns n. A rigid structure takes one
+    /// exact step.
+    pub fn advance(&mut self, dt_outer: f64, f_ext: &[Vec3]) -> usize {
+        self.set_external_forces(f_ext);
+        let n = if self.rigid { 1 } else { (dt_outer / self.stable_step()).ceil().max(1.0) as usize };
+        let h = dt_outer / n as f64;
+        for _ in 0..n {
+            self.step(h);
+        }
+        n
+    }
+
+    /// One central-difference (sub-)step of size dt with the held external forces.
+    pub fn step(&mut self, dt: f64) {
+        let t = self.time;
+        if self.rigid {
+            self.rigid_step(t, dt);
+            return;
+        }
+        let half = 0.5 * dt;
+        for i in 0..self.v.len() {
+            let fr = self.free[i];
+            for d in 0..3 {
+                if fr[d] {
+                    self.v[i].0[d] += half * self.a[i].0[d];
+                    self.u[i].0[d] += dt * self.v[i].0[d];
+                }
+            }
+        }
+        for c in &self.cons {
+            let du = match c.drive {
+                Drive::Fixed => 0.0,
+                Drive::Motion(m) => self.motions[m].increment(self.u[c.node].0[c.dof], t, dt),
+            };
+            self.u[c.node].0[c.dof] += du;
+            self.v[c.node].0[c.dof] = du / dt; // mid-step velocity (damping term)
+        }
+        for i in 0..self.x.len() {
+            self.x[i] = self.mesh.nodes[i] + self.u[i];
+        }
+        self.time = t + dt;
+        self.compute_internal_force();
+        self.update_acceleration();
+        for i in 0..self.v.len() {
+            let fr = self.free[i];
+            for d in 0..3 {
+                if fr[d] {
+                    self.v[i].0[d] += half * self.a[i].0[d];
+                }
+            }
+        }
+        self.apply_constraint_velocities();
+        self.substeps += 1;
+    }
+
+    fn rigid_step(&mut self, t: f64, dt: f64) {
+        // all nodes carry every constraint: move them all by the same increment
+        for c in &self.cons {
+            let du = match c.drive {
+                Drive::Fixed => 0.0,
+                Drive::Motion(m) => self.motions[m].increment(self.u[c.node].0[c.dof], t, dt),
+            };
+            self.u[c.node].0[c.dof] += du;
+        }
+        for i in 0..self.x.len() {
+            self.x[i] = self.mesh.nodes[i] + self.u[i];
+        }
+        self.time = t + dt;
+        self.apply_constraint_velocities();
+        self.substeps += 1;
+    }
+
+    fn apply_constraint_velocities(&mut self) {
+        for c in &self.cons {
+            self.v[c.node].0[c.dof] = match c.drive {
+                Drive::Fixed => 0.0,
+                Drive::Motion(m) => self.motions[m].velocity(self.time),
+            };
+            self.a[c.node].0[c.dof] = 0.0;
+        }
+    }
+
+    /// a = M⁻¹(f_int + f_ext) + g − α v on the free dofs.
+    fn update_acceleration(&mut self) {
+        let g = self.gravity;
+        let alpha = self.damping;
+        for i in 0..self.a.len() {
+            let f = self.f_int[i] + self.f_ext[i];
+            let a = f * (1.0 / self.mass[i]) + g - self.v[i] * alpha;
+            for d in 0..3 {
+                self.a[i].0[d] = if self.free[i][d] { a.0[d] } else { 0.0 };
+            }
+        }
+    }
+
+    /// Element loop (parallel, per-element slots) then a fixed-order node gather.
+    fn compute_internal_force(&mut self) {
+        if self.rigid {
+            return;
+        }
+        let (lambda, shear) = (self.lambda, self.shear);
+        let u = &self.u;
+        let conn = &self.mesh.elements;
+        self.elem_f
+            .par_iter_mut()
+            .with_min_len(64)
+            .zip(self.stress.par_iter_mut())
+            .zip(self.geom.par_iter())
+            .zip(conn.par_iter())
+            .for_each(|(((fe, se), g), c)| {
+                let ue: [Vec3; 8] = std::array::from_fn(|a| u[c[a]]);
+                *se = g.internal_force(&ue, lambda, shear, fe);
+            });
+        let (off, inc, ef) = (&self.inc_off, &self.inc, &self.elem_f);
+        self.f_int.par_iter_mut().with_min_len(256).enumerate().for_each(|(n, f)| {
+            let mut s = Vec3::ZERO;
+            for &k in &inc[off[n]..off[n + 1]] {
+                s += ef[k / 8][k % 8];
+            }
+            *f = s;
+        });
+    }
+
+    /// ½ Σ m v².
+    pub fn kinetic_energy(&self) -> f64 {
+        self.mass.iter().zip(&self.v).map(|(m, v)| 0.5 * m * v.norm2()).sum()
+    }
+    /// Σ_e ½ ∫ σ : ε.
+    pub fn strain_energy(&self) -> f64 {
+        if self.rigid {
+            return 0.0;
+        }
+        let (l, g) = (self.lambda, self.shear);
+        self.geom
+            .par_iter()
+            .zip(self.mesh.elements.par_iter())
+            .map(|(ge, c)| {
+                let ue: [Vec3; 8] = std::array::from_fn(|a| self.u[c[a]]);
+                ge.strain_energy(&ue, l, g)
+            })
+            .sum()
+    }
+    /// Sum of the held external forces (for a rigid door: the door force).
+    pub fn total_external_force(&self) -> Vec3 {
+        self.f_ext.iter().fold(Vec3::ZERO, |s, f| s + *f)
+    }
+    /// Reaction of the constrained dofs of a node set: −(f_int + f_ext) summed (quasi-static).
+    pub fn reaction(&self, node_set: &str) -> Option<Vec3> {
+        let nodes = self.mesh.node_set(node_set)?;
+        let mut r = Vec3::ZERO;
+        for &n in nodes {
+            for d in 0..3 {
+                if !self.free[n][d] {
+                    r.0[d] -= self.f_int[n].0[d] + self.f_ext[n].0[d] + self.mass[n] * self.gravity.0[d];
+                }
+            }
+        }
+        Some(r)
+    }
+    /// Is this dof prescribed (support or motion)?
+    pub fn is_constrained(&self, node: usize, dof: Dof) -> bool {
+        !self.free[node][dof.index()]
+    }
+}
+
+/// Row-sum lumped masses of one element.
+pub fn element_lumped_mass(g: &Hex8Geometry, rho: f64) -> [f64; 8] {
+    let mut m = [0.0; 8];
+    for (gp, xi) in gauss_points().iter().enumerate() {
+        let n = shape(*xi);
+        for a in 0..8 {
+            m[a] += rho * n[a] * g.wdet[gp];
+        }
+    }
+    m
+}
+
+/// Largest eigenfrequency ω of M_e⁻¹K_e by power iteration on the symmetric form
+/// M^{-½} K M^{-½} (Rayleigh quotient after 60 iterations, ×1.02 margin for the
+/// from-below convergence of the power method).
+pub fn element_max_frequency(g: &Hex8Geometry, m: &[f64; 8], lambda: f64, shear: f64) -> f64 {
+    let mut y = [Vec3::ZERO; 8];
+    for a in 0..8 {
+        // start vector rich in every mode
+        y[a] = Vec3::new(1.0 + 0.31 * a as f64, -0.7 + 0.13 * (a * a) as f64, 0.5 - 0.29 * a as f64);
+    }
+    let mut f = [Vec3::ZERO; 8];
+    let mut rq = 0.0;
+    for _ in 0..60 {
+        let norm: f64 = y.iter().map(|v| v.norm2()).sum::<f64>().sqrt();
+        for v in y.iter_mut() {
+            *v = *v * (1.0 / norm);
+        }
+        let u: [Vec3; 8] = std::array::from_fn(|a| y[a] * (1.0 / m[a].sqrt()));
+        g.internal_force(&u, lambda, shear, &mut f);
+        let z: [Vec3; 8] = std::array::from_fn(|a| -f[a] * (1.0 / m[a].sqrt()));
+        rq = (0..8).map(|a| z[a].dot(y[a])).sum::<f64>();
+        y = z;
+    }
+    1.02 * rq.max(0.0).sqrt()
+}
+
