@@ -120,8 +120,8 @@ pub struct StructureConfig {
 }
 
 impl StructureConfig {
-    /// The seed's trapdoor: steel, 150 × 300 × `thickness`, bottom face moved down at
-    /// `speed` (m/s, positive = down) after `t_start` with a 0.05 s ramp.
+    /// The seed's trapdoor: steel, 150 × 300 × `thickness`, bottom face held in x, y and moved
+    /// down in z at `speed` (m/s, positive = down) after `t_start` with a 0.05 s ramp.
     pub fn trapdoor(thickness: f64, speed: f64, t_start: f64, rigid: bool) -> Self {
         StructureConfig {
             name: default_name(),
@@ -130,10 +130,10 @@ impl StructureConfig {
             rigid,
             time_step_safety: default_safety(),
             damping: 0.0,
-            supports: vec![],
+            supports: vec![SupportConfig { node_set: "bottom".into(), dofs: vec![Dof::X, Dof::Y] }],
             motions: vec![MotionConfig {
                 node_set: "bottom".into(),
-                dofs: vec![Dof::X, Dof::Y, Dof::Z],
+                dofs: vec![Dof::Z],
                 kind: MotionKind::Velocity,
                 curve: Curve(vec![[t_start, 0.0], [t_start + 0.05, -speed]]),
             }],
