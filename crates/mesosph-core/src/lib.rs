@@ -11,3 +11,4 @@
 pub mod math;
 pub mod material;
 pub mod fem;
+pub mod contact;
