@@ -278,3 +278,278 @@ fn config_rejects_unknown_keys_and_reports_key_paths() {
     let e = serde_json::from_str::<StructureConfig>(&bad).unwrap().validate("structure").unwrap_err();
     assert!(e.starts_with("structure.motions[0].curve[1]"), "{e}");
 }
+
+// ================================================================== face contact (T5)
+
+use mesosph_core::contact::face::{face_nodes, master_stiffness, FaceContact, FaceContactParams, MasterFaces, SlavePoints};
+
+const G: f64 = 9.81;
+/// SPH-like slave: Δx = 10 mm, ρ = 1600 kg/m³ (m = 1.6 g), K_soil = 16.7 MPa: k = k1 K Δx.
+const M_P: f64 = 1.6e-3;
+const K_P: f64 = 0.1 * 16.7e6 * 0.01;
+const DT_SPH: f64 = 1.85e-5;
+
+/// Points + one structure, coupled as the World step may do it (see `Coupled::step`).
+struct Coupled {
+    s: Structure,
+    faces: Vec<[usize; 4]>,
+    kf: Vec<f64>,
+    fc: FaceContact,
+    p: FaceContactParams,
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    m: Vec<f64>,
+    k: Vec<f64>,
+    g: Vec3,
+    /// Integrate the points as one rigid block (same velocity).
+    block: bool,
+    started: bool,
+}
+
+impl Coupled {
+    fn new(cfg: &StructureConfig, p: FaceContactParams, x: Vec<Vec3>, g: Vec3) -> Self {
+        let s = cfg.build("structure").unwrap();
+        let faces = cfg.master_faces(&s);
+        let kf = master_stiffness(p.k1, &s, &faces);
+        let n = x.len();
+        let fc = FaceContact::new(n, s.positions().len(), faces.len());
+        Coupled { s, faces: face_nodes(&faces), kf, fc, p, v: vec![Vec3::ZERO; n], m: vec![M_P; n], k: vec![K_P; n], x, g, block: false, started: false }
+    }
+    fn contact(&mut self, dt: f64) {
+        let master = MasterFaces { faces: &self.faces, stiffness: &self.kf, x: self.s.positions(), v: self.s.velocities() };
+        let slaves = SlavePoints { x: &self.x, v: &self.v, mass: &self.m, stiffness: &self.k };
+        self.fc.compute(&self.p, &slaves, &master, dt);
+    }
+    fn kick(&mut self, h: f64) {
+        if self.block {
+            let mtot: f64 = self.m.iter().sum();
+            let f = self.fc.point_force.iter().fold(Vec3::ZERO, |a, b| a + *b);
+            let dv = (f * (1.0 / mtot) + self.g) * h;
+            self.v.iter_mut().for_each(|v| *v += dv);
+        } else {
+            for i in 0..self.x.len() {
+                self.v[i] += (self.fc.point_force[i] * (1.0 / self.m[i]) + self.g) * h;
+            }
+        }
+    }
+    /// Kick–drift–kick for the points (contact evaluated once per step, at the drifted
+    /// positions with the half-step velocities); the structure advances over the step with the
+    /// node forces of the start of the step held, sub-cycled.
+    fn step(&mut self, dt: f64) {
+        if !self.started {
+            self.contact(dt);
+            self.started = true;
+        }
+        self.kick(0.5 * dt);
+        for i in 0..self.x.len() {
+            let dx = self.v[i] * dt;
+            self.x[i] += dx;
+        }
+        let f = std::mem::take(&mut self.fc.node_force);
+        self.s.advance(dt, &f);
+        self.fc.node_force = f;
+        self.contact(dt);
+        self.kick(0.5 * dt);
+    }
+    /// Points' kinetic + potential + contact spring energy, plus the structure's energy.
+    fn energy(&self) -> f64 {
+        let mut e = self.s.kinetic_energy() + self.s.strain_energy();
+        for i in 0..self.x.len() {
+            e += 0.5 * self.m[i] * self.v[i].norm2() - self.m[i] * self.g.dot(self.x[i]);
+            let pc = self.fc.pairs[i];
+            if pc.face != u32::MAX {
+                let k = self.kf[pc.face as usize].min(self.k[i]);
+                e += 0.5 * k * self.fc.penetration[i].powi(2);
+            }
+        }
+        e
+    }
+}
+
+fn small_plate(rigid: bool) -> StructureConfig {
+    let mut c = StructureConfig::trapdoor(0.02, 0.0, 0.0, rigid);
+    c.mesh = mesosph_core::fem::MeshConfig::Box(BoxMesh { origin: [-0.03, -0.03, -0.02], size: [0.06, 0.06, 0.02], divisions: Some([6, 6, 2]), element_size: None });
+    c.motions.clear();
+    c.supports = vec![support("bottom", &XYZ)];
+    c
+}
+
+/// Σ forces on points = −Σ forces on FE nodes to round-off, on a warped elastic trapdoor with
+/// points over the top, the edges and the sides; results bitwise identical on 1 and 2 threads.
+#[test]
+fn contact_forces_equal_and_opposite_and_thread_independent() {
+    let cfg = StructureConfig::trapdoor(0.03, 0.0, 0.0, false);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut pts = Vec::new();
+            for i in 0..40 {
+                for j in 0..25 {
+                    let h = ((i * 31 + j * 17) % 23) as f64 / 23.0; // pseudo-random in [0, 1)
+                    let x = -0.08 + 0.16 * i as f64 / 39.0;
+                    let y = -0.01 + 0.32 * j as f64 / 24.0;
+                    pts.push(Vec3::new(x, y, -0.003 + 0.004 * h));
+                }
+            }
+            let mut c = Coupled::new(&cfg, FaceContactParams { mu: 0.4, ..FaceContactParams::new(0.4) }, pts, Vec3::ZERO);
+            // warp the plate and give it a velocity field
+            let u: Vec<Vec3> = c.s.reference_positions().iter().map(|p| Vec3::new(1e-4 * p[1], -2e-4 * p[0], 3e-4 * (40.0 * p[0]).sin() * (20.0 * p[1]).cos())).collect();
+            let v: Vec<Vec3> = c.s.reference_positions().iter().map(|p| Vec3::new(0.01 * p[1], 0.02, -0.01 * p[0])).collect();
+            c.s.set_state(&u, &v);
+            for (i, vi) in c.v.iter_mut().enumerate() {
+                *vi = Vec3::new(0.01 * ((i % 7) as f64 - 3.0), 0.02 * ((i % 5) as f64 - 2.0), -0.15);
+            }
+            for _ in 0..3 {
+                c.contact(DT_SPH);
+                for i in 0..c.x.len() {
+                    let xi = c.x[i] + c.v[i] * DT_SPH;
+                    c.x[i] = xi;
+                }
+            }
+            (c.fc.point_force.clone(), c.fc.node_force.clone(), c.fc.active())
+        })
+    };
+    let (fp, fnode, active) = run(1);
+    let (fp2, fnode2, _) = run(2);
+    let sp = fp.iter().fold(Vec3::ZERO, |a, b| a + *b);
+    let sn = fnode.iter().fold(Vec3::ZERO, |a, b| a + *b);
+    let scale: f64 = fp.iter().map(|f| f.norm()).sum();
+    let err = (sp + sn).norm() / scale;
+    println!("equal/opposite: {active} active pairs, |Σf_p + Σf_nodes| / Σ|f_p| = {err:.2e}");
+    assert!(active > 500);
+    assert!(err < 1e-14);
+    assert!(fp == fp2 && fnode == fnode2, "results depend on the thread count");
+}
+
+/// A point resting on a face under gravity: penetration → m g / k (k = min(k_master, k_slave)).
+#[test]
+fn resting_point_penetration_is_mg_over_k() {
+    let mut c = Coupled::new(&small_plate(true), FaceContactParams { damping_ratio: 0.3, ..FaceContactParams::new(0.3) }, vec![Vec3::new(0.0123, -0.0071, 0.0)], Vec3::new(0.0, 0.0, -G));
+    for _ in 0..(0.05 / DT_SPH) as usize {
+        c.step(DT_SPH);
+    }
+    let k = c.kf.iter().cloned().fold(f64::INFINITY, f64::min).min(K_P);
+    assert_eq!(k, K_P);
+    let target = M_P * G / k;
+    let err = (c.fc.penetration[0] - target).abs() / target;
+    let ferr = (c.fc.total_master_force()[2] + M_P * G).abs() / (M_P * G);
+    println!("resting point: penetration {:.6e} m vs m g/k = {target:.6e} m, error {err:.2e}; master force error {ferr:.2e}", c.fc.penetration[0]);
+    assert!(err < 1e-6 && ferr < 1e-6);
+}
+
+/// 25 points resting on a 60 × 60 mm plate: door force (Σ face normal forces) = weight, and the
+/// elastic (sub-cycled steel) and rigid plates give the same door force.
+#[test]
+fn resting_points_door_force_elastic_equals_rigid() {
+    let pts: Vec<Vec3> = (0..25).map(|i| Vec3::new(-0.024 + 0.012 * (i % 5) as f64, -0.024 + 0.012 * (i / 5) as f64, 0.0)).collect();
+    let weight = 25.0 * M_P * G;
+    let mut force = [0.0; 2];
+    for (r, rigid) in [false, true].into_iter().enumerate() {
+        let mut c = Coupled::new(&small_plate(rigid), FaceContactParams { damping_ratio: 0.3, ..FaceContactParams::new(0.3) }, pts.clone(), Vec3::new(0.0, 0.0, -G));
+        if !rigid {
+            c.s.set_damping(2e4);
+        }
+        let n = (0.04 / DT_SPH) as usize;
+        let mut avg = 0.0;
+        for k in 0..n {
+            c.step(DT_SPH);
+            if k >= n - 200 {
+                avg += c.fc.face_normal_force.iter().sum::<f64>() / 200.0;
+            }
+        }
+        force[r] = avg;
+        let pen_err = c.fc.penetration.iter().map(|p| (p - M_P * G / K_P).abs()).fold(0.0, f64::max) / (M_P * G / K_P);
+        println!("resting points ({}): door force {avg:.6e} N vs weight {weight:.6e} N, error {:.2e}; max penetration error {pen_err:.2e}", if rigid { "rigid" } else { "elastic" }, (avg - weight).abs() / weight);
+        assert!((avg - weight).abs() / weight < 1e-3);
+        assert!(pen_err < 1e-2);
+    }
+    let d = (force[0] - force[1]).abs() / force[1];
+    println!("elastic vs rigid door force: relative difference {d:.2e}");
+    assert!(d < 0.01);
+}
+
+/// A point dropped on the elastic steel trapdoor at 10 × 15 mm/s: no pass-through
+/// (penetration < 0.05 Δx), it rebounds, and the total energy does not grow (undamped:
+/// conserved within 0.1 %; damped ζ = 0.1: lost).
+#[test]
+fn dropped_point_does_not_pass_through_and_energy_does_not_grow() {
+    let cfg = {
+        let mut c = StructureConfig::trapdoor(0.03, 0.0, 0.0, false);
+        c.motions.clear();
+        c.supports = vec![support("bottom", &XYZ)];
+        c
+    };
+    for zeta in [0.0, 0.1] {
+        let mut c = Coupled::new(&cfg, FaceContactParams { damping_ratio: zeta, ..FaceContactParams::new(0.3) }, vec![Vec3::new(0.0031, 0.1517, 2e-4)], Vec3::new(0.0, 0.0, -G));
+        c.v[0] = Vec3::new(0.0, 0.0, -0.15);
+        let e0 = c.energy();
+        let mut max_pen: f64 = 0.0;
+        let mut max_e: f64 = f64::NEG_INFINITY;
+        let mut touched = false;
+        let mut k = 0;
+        while k < 2000 && !(touched && c.fc.active() == 0) {
+            c.step(DT_SPH);
+            max_pen = max_pen.max(c.fc.penetration[0]);
+            touched |= c.fc.active() > 0;
+            max_e = max_e.max(c.energy());
+            k += 1;
+        }
+        let e1 = c.energy();
+        println!(
+            "drop (zeta {zeta}): max penetration {max_pen:.3e} m (v0 sqrt(m/k) = {:.3e}), rebound v_z = {:.4} m/s, (E_end-E0)/E0 = {:.2e}, max (E-E0)/E0 = {:.2e}",
+            0.15 * (M_P / K_P).sqrt(),
+            c.v[0][2],
+            (e1 - e0) / e0.abs(),
+            (max_e - e0) / e0.abs()
+        );
+        assert!(touched && c.fc.active() == 0 && c.v[0][2] > 0.0);
+        assert!(max_pen < 0.05 * 0.01 && c.x[0][2] > 0.0);
+        if zeta == 0.0 {
+            // undamped spring: δ_max = v_impact √(m/k) + m g / k (to first order in g)
+            let v_imp = (0.15f64.powi(2) + 2.0 * G * 2e-4).sqrt();
+            let d_max = v_imp * (M_P / K_P).sqrt() + M_P * G / K_P;
+            println!("drop: max penetration / (v_imp sqrt(m/k) + m g/k) - 1 = {:.2e}", max_pen / d_max - 1.0);
+            assert!((max_pen / d_max - 1.0).abs() < 0.02);
+            assert!((e1 - e0).abs() / e0.abs() < 1e-3 && (max_e - e0) / e0.abs() < 1e-2);
+        } else {
+            assert!(e1 < e0);
+        }
+    }
+}
+
+/// A rigid block (2 × 2 points) on a plate with tilted gravity (incline θ), μ = 0.5:
+/// sticks for tan θ < μ; slides with a = g(sin θ − μ cos θ) within 2 % for tan θ > μ.
+#[test]
+fn block_on_incline_sticks_or_slides_with_coulomb_acceleration() {
+    let mu = 0.5;
+    for theta_deg in [20.0f64, 35.0] {
+        let th = theta_deg.to_radians();
+        let g = Vec3::new(G * th.sin(), 0.0, -G * th.cos());
+        let pen0 = M_P * G * th.cos() / K_P;
+        let pts: Vec<Vec3> = (0..4).map(|i| Vec3::new(-0.025 + 0.01 * (i % 2) as f64, -0.005 + 0.01 * (i / 2) as f64, -pen0)).collect();
+        let mut c = Coupled::new(&small_plate(true), FaceContactParams { damping_ratio: 0.2, ..FaceContactParams::new(mu) }, pts, g);
+        c.block = true;
+        let t_end = 0.15;
+        let n = (t_end / DT_SPH) as usize;
+        let (mut t1, mut v1) = (0.0, 0.0);
+        for k in 0..n {
+            c.step(DT_SPH);
+            if k == n / 3 {
+                t1 = (k + 1) as f64 * DT_SPH;
+                v1 = c.v[0][0];
+            }
+        }
+        let dx = c.x[0][0] - (-0.025);
+        if th.tan() < mu {
+            let stick = M_P * G * th.sin() / (K_P * c.p.kt_ratio);
+            println!("incline {theta_deg}°: stick, displacement {dx:.3e} m (elastic stick m g sinθ/k_t = {stick:.3e} m), v = {:.2e} m/s", c.v[0][0]);
+            assert!(dx.abs() < 3.0 * stick && c.v[0][0].abs() < 1e-3);
+        } else {
+            let a = (c.v[0][0] - v1) / (n as f64 * DT_SPH - t1);
+            let a0 = G * (th.sin() - mu * th.cos());
+            let err = (a - a0).abs() / a0;
+            println!("incline {theta_deg}°: slide, a = {a:.4} m/s² vs g(sinθ − μcosθ) = {a0:.4} m/s², error {:.3} %", 100.0 * err);
+            assert!(err < 0.02);
+        }
+    }
+}
