@@ -25,7 +25,7 @@
 
 use super::hex8::{gauss_points, shape, Hex8Geometry};
 use super::mesh::Mesh;
-use super::motion::{Dof, MotionConfig, SupportConfig};
+use super::motion::{Dof, MotionConfig, MotionKind, SupportConfig};
 use super::FemMaterial;
 use crate::math::{Sym3, Vec3};
 use rayon::prelude::*;
@@ -62,6 +62,13 @@ pub struct Structure {
     f_ext: Vec<Vec3>,
     elem_f: Vec<[Vec3; 8]>,
     stress: Vec<Sym3>,
+    stress_dirty: bool,
+    /// Element stiffness matrices K_e (24 × 24, row-major, dof = 3a + i), one per distinct
+    /// element shape (a structured mesh has one), and each element's entry.
+    kmat: Vec<f64>,
+    kidx: Vec<u32>,
+    /// Per-motion displacement increment of the current step (velocity curves).
+    motion_du: Vec<f64>,
     // node → (element·8 + local) incidence, CSR, ordered by element
     inc_off: Vec<usize>,
     inc: Vec<usize>,
@@ -163,7 +170,12 @@ impl Structure {
                 }
             }
         }
+        let (kmat, kidx) = element_stiffnesses(&mesh, &geom, lambda, shear);
         let mut s = Structure {
+            stress_dirty: false,
+            kmat,
+            kidx,
+            motion_du: vec![0.0; motions.len()],
             x: mesh.nodes.clone(),
             mesh,
             material,
@@ -237,6 +249,10 @@ impl Structure {
             self.safety * self.dt_crit
         }
     }
+    /// Number of distinct element stiffness matrices stored (1 for a structured box).
+    pub fn distinct_element_shapes(&self) -> usize {
+        self.kmat.len() / 576
+    }
     pub fn is_rigid(&self) -> bool {
         self.rigid
     }
@@ -278,8 +294,19 @@ impl Structure {
     pub fn connectivity(&self) -> &[[usize; 8]] {
         &self.mesh.elements
     }
-    /// Per-element Cauchy stress (mean over the 8 Gauss points), tension positive.
-    pub fn stresses(&self) -> &[Sym3] {
+    /// Per-element Cauchy stress (mean over the 8 Gauss points), tension positive; computed
+    /// on demand from the current displacements (the sub-steps use K_e u_e only).
+    pub fn stresses(&mut self) -> &[Sym3] {
+        if self.stress_dirty {
+            let (lambda, shear) = (self.lambda, self.shear);
+            let (u, conn) = (&self.u, &self.mesh.elements);
+            self.stress.par_iter_mut().zip(self.geom.par_iter()).zip(conn.par_iter()).for_each(|((se, g), c)| {
+                let ue: [Vec3; 8] = std::array::from_fn(|a| u[c[a]]);
+                let mut f = [Vec3::ZERO; 8];
+                *se = g.internal_force(&ue, lambda, shear, &mut f);
+            });
+            self.stress_dirty = false;
+        }
         &self.stress
     }
     /// Reference element volumes.
@@ -341,11 +368,9 @@ impl Structure {
                 }
             }
         }
+        self.motion_increments(t, dt);
         for c in &self.cons {
-            let du = match c.drive {
-                Drive::Fixed => 0.0,
-                Drive::Motion(m) => self.motions[m].increment(self.u[c.node].0[c.dof], t, dt),
-            };
+            let du = self.constraint_increment(c, t, dt);
             self.u[c.node].0[c.dof] += du;
             self.v[c.node].0[c.dof] = du / dt; // mid-step velocity (damping term)
         }
@@ -369,11 +394,9 @@ impl Structure {
 
     fn rigid_step(&mut self, t: f64, dt: f64) {
         // all nodes carry every constraint: move them all by the same increment
+        self.motion_increments(t, dt);
         for c in &self.cons {
-            let du = match c.drive {
-                Drive::Fixed => 0.0,
-                Drive::Motion(m) => self.motions[m].increment(self.u[c.node].0[c.dof], t, dt),
-            };
+            let du = self.constraint_increment(c, t, dt);
             self.u[c.node].0[c.dof] += du;
         }
         for i in 0..self.x.len() {
@@ -384,11 +407,29 @@ impl Structure {
         self.substeps += 1;
     }
 
+    fn motion_increments(&mut self, t: f64, dt: f64) {
+        for (du, m) in self.motion_du.iter_mut().zip(&self.motions) {
+            *du = if m.kind == MotionKind::Velocity { m.increment(0.0, t, dt) } else { 0.0 };
+        }
+    }
+
+    #[inline]
+    fn constraint_increment(&self, c: &Constraint, t: f64, dt: f64) -> f64 {
+        match c.drive {
+            Drive::Fixed => 0.0,
+            Drive::Motion(m) if self.motions[m].kind == MotionKind::Velocity => self.motion_du[m],
+            Drive::Motion(m) => self.motions[m].increment(self.u[c.node].0[c.dof], t, dt),
+        }
+    }
+
     fn apply_constraint_velocities(&mut self) {
+        for (du, m) in self.motion_du.iter_mut().zip(&self.motions) {
+            *du = m.velocity(self.time); // reuse the scratch: velocity per motion
+        }
         for c in &self.cons {
             self.v[c.node].0[c.dof] = match c.drive {
                 Drive::Fixed => 0.0,
-                Drive::Motion(m) => self.motions[m].velocity(self.time),
+                Drive::Motion(m) => self.motion_du[m],
             };
             self.a[c.node].0[c.dof] = 0.0;
         }
@@ -407,24 +448,33 @@ impl Structure {
         }
     }
 
-    /// Element loop (parallel, per-element slots) then a fixed-order node gather.
+    /// Element loop f_e = −K_e u_e (parallel, per-element slots), then a fixed-order node
+    /// gather. (Small strain, linear: identical to −Σ_gp w det J σ ∇N_a, see `hex8`.)
     fn compute_internal_force(&mut self) {
         if self.rigid {
             return;
         }
-        let (lambda, shear) = (self.lambda, self.shear);
+        self.stress_dirty = true;
         let u = &self.u;
         let conn = &self.mesh.elements;
-        self.elem_f
-            .par_iter_mut()
-            .with_min_len(64)
-            .zip(self.stress.par_iter_mut())
-            .zip(self.geom.par_iter())
-            .zip(conn.par_iter())
-            .for_each(|(((fe, se), g), c)| {
-                let ue: [Vec3; 8] = std::array::from_fn(|a| u[c[a]]);
-                *se = g.internal_force(&ue, lambda, shear, fe);
-            });
+        let (kmat, kidx) = (&self.kmat, &self.kidx);
+        self.elem_f.par_iter_mut().with_min_len(64).zip(kidx.par_iter()).zip(conn.par_iter()).for_each(|((fe, &ki), c)| {
+            let mut ue = [0.0; 24];
+            for a in 0..8 {
+                ue[3 * a..3 * a + 3].copy_from_slice(&u[c[a]].0);
+            }
+            let k = &kmat[576 * ki as usize..576 * (ki as usize + 1)];
+            for (a, fa) in fe.iter_mut().enumerate() {
+                for i in 0..3 {
+                    let row = &k[24 * (3 * a + i)..24 * (3 * a + i + 1)];
+                    let mut acc = 0.0;
+                    for j in 0..24 {
+                        acc += row[j] * ue[j];
+                    }
+                    fa.0[i] = -acc;
+                }
+            }
+        });
         let (off, inc, ef) = (&self.inc_off, &self.inc, &self.elem_f);
         self.f_int.par_iter_mut().with_min_len(256).enumerate().for_each(|(n, f)| {
             let mut s = Vec3::ZERO;
@@ -475,6 +525,45 @@ impl Structure {
     pub fn is_constrained(&self, node: usize, dof: Dof) -> bool {
         !self.free[node][dof.index()]
     }
+}
+
+/// K_e of every distinct element shape (elements equal up to a translation share one, found
+/// by quantising the node offsets at 1e-10 of the element length), built column by column
+/// from the Gauss-point internal force: K_e[:, j] = −f(e_j).
+fn element_stiffnesses(mesh: &Mesh, geom: &[Hex8Geometry], lambda: f64, shear: f64) -> (Vec<f64>, Vec<u32>) {
+    use std::collections::HashMap;
+    let mut shapes: HashMap<[i64; 21], u32> = HashMap::new();
+    let mut kmat = Vec::new();
+    let mut kidx = Vec::with_capacity(geom.len());
+    for (conn, g) in mesh.elements.iter().zip(geom) {
+        let x0 = mesh.nodes[conn[0]];
+        let mut key = [0i64; 21];
+        for a in 1..8 {
+            let d = mesh.nodes[conn[a]] - x0;
+            for i in 0..3 {
+                key[3 * (a - 1) + i] = (d.0[i] / g.length * 1e10).round() as i64;
+            }
+        }
+        let next = shapes.len() as u32;
+        let id = *shapes.entry(key).or_insert(next);
+        if id == next {
+            let mut k = vec![0.0; 576];
+            let mut f = [Vec3::ZERO; 8];
+            for j in 0..24 {
+                let mut u = [Vec3::ZERO; 8];
+                u[j / 3].0[j % 3] = 1.0;
+                g.internal_force(&u, lambda, shear, &mut f);
+                for a in 0..8 {
+                    for i in 0..3 {
+                        k[24 * (3 * a + i) + j] = -f[a].0[i];
+                    }
+                }
+            }
+            kmat.extend_from_slice(&k);
+        }
+        kidx.push(id);
+    }
+    (kmat, kidx)
 }
 
 /// Row-sum lumped masses of one element.
