@@ -38,6 +38,7 @@ fn fem(c: &mut Criterion) {
     let m = vec![1.6e-3; np];
     let k = vec![0.1 * 16.7e6 * dx; np];
     let p = FaceContactParams::new(0.5);
+    let s = cfg.build("structure").unwrap(); // fresh (the door above has moved)
     let faces = cfg.master_faces(&s);
     let fnodes = face_nodes(&faces);
     let kf = master_stiffness(p.k1, &s, &faces);

@@ -228,7 +228,6 @@ pub struct FaceContact {
     pub penetration: Vec<f64>,
     pub pairs: Vec<PointContact>,
     hist: Vec<Vec3>,
-    hist_new: Vec<Vec3>,
     // per master node / face
     /// Force on each master node (−N_k f summed in point order).
     pub node_force: Vec<Vec3>,
@@ -243,7 +242,6 @@ impl FaceContact {
             penetration: vec![0.0; n_points],
             pairs: vec![PointContact { face: NONE, ..Default::default() }; n_points],
             hist: vec![Vec3::ZERO; n_points],
-            hist_new: vec![Vec3::ZERO; n_points],
             node_force: vec![Vec3::ZERO; n_nodes],
             face_normal_force: vec![0.0; n_faces],
             face_lo: vec![Vec3::ZERO; n_faces],
@@ -258,7 +256,22 @@ impl FaceContact {
         self.penetration.resize(n, 0.0);
         self.pairs.resize(n, PointContact { face: NONE, ..Default::default() });
         self.hist.resize(n, Vec3::ZERO);
-        self.hist_new.resize(n, Vec3::ZERO);
+    }
+
+    /// Follow a permutation of the particle store (new index i holds old point `perm[i]`), so
+    /// that the stick history stays with its particle.
+    pub fn permute_points(&mut self, perm: &[usize]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize]) {
+            let old = v.clone();
+            for (i, &p) in perm.iter().enumerate() {
+                v[i] = old[p];
+            }
+        }
+        assert_eq!(perm.len(), self.hist.len());
+        apply(&mut self.point_force, perm);
+        apply(&mut self.penetration, perm);
+        apply(&mut self.pairs, perm);
+        apply(&mut self.hist, perm);
     }
 
     /// Tangential (stick) force history per point.
@@ -397,25 +410,30 @@ impl FaceContact {
         let mut out_f = std::mem::take(&mut self.point_force);
         let mut out_pen = std::mem::take(&mut self.penetration);
         let mut out_pair = std::mem::take(&mut self.pairs);
-        let mut out_hist = std::mem::take(&mut self.hist_new);
+        let mut out_hist = std::mem::take(&mut self.hist);
         let grid = &*self;
         let (cs, cf, lo, hi) = (&grid.cell_start, &grid.cell_faces, &grid.face_lo, &grid.face_hi);
-        let hist = &grid.hist;
+        // Each point reads and writes only its own slots (history included), so one buffer
+        // suffices; points out of contact keep all-zero slots and are not rewritten.
         out_f
             .par_iter_mut()
-            .with_min_len(512)
+            .with_min_len(1024)
             .zip(out_pen.par_iter_mut())
             .zip(out_pair.par_iter_mut())
             .zip(out_hist.par_iter_mut())
             .enumerate()
             .for_each(|(i, (((f, pen), pair), h))| {
-                *f = Vec3::ZERO;
-                *pen = 0.0;
-                *pair = PointContact { face: NONE, weights: [0.0; 4], normal: 0.0 };
-                *h = Vec3::ZERO;
+                let clear = |f: &mut Vec3, pen: &mut f64, pair: &mut PointContact, h: &mut Vec3| {
+                    if pair.face != NONE {
+                        *f = Vec3::ZERO;
+                        *pen = 0.0;
+                        *pair = PointContact { face: NONE, weights: [0.0; 4], normal: 0.0 };
+                        *h = Vec3::ZERO;
+                    }
+                };
                 let x = s.x[i];
-                let Some(c) = grid.cell_index(x) else { return };
-                let mut best: Option<(f64, u32, f64, f64)> = None; // (|g| , face, s, t)
+                let Some(c) = grid.cell_index(x) else { return clear(f, pen, pair, h) };
+                let mut best: Option<(f64, u32, f64, f64)> = None; // (|g|, face, s, t)
                 for &fi in &cf[cs[c]..cs[c + 1]] {
                     let fu = fi as usize;
                     let (l, u) = (lo[fu], hi[fu]);
@@ -438,7 +456,7 @@ impl FaceContact {
                         best = Some((g.abs(), fi, ss, tt));
                     }
                 }
-                let Some((ag, fi, ss, tt)) = best else { return };
+                let Some((ag, fi, ss, tt)) = best else { return clear(f, pen, pair, h) };
                 let fu = fi as usize;
                 let nd = m.faces[fu];
                 let q = [m.x[nd[0]], m.x[nd[1]], m.x[nd[2]], m.x[nd[3]]];
@@ -447,7 +465,7 @@ impl FaceContact {
                 let n = xs.cross(xt).normalized();
                 let vf = m.v[nd[0]] * nw[0] + m.v[nd[1]] * nw[1] + m.v[nd[2]] * nw[2] + m.v[nd[3]] * nw[3];
                 let k = m.stiffness[fu].min(s.stiffness[i]);
-                let law = penalty_law(p, k, s.mass[i], -ag, n, s.v[i] - vf, hist[i], dt);
+                let law = penalty_law(p, k, s.mass[i], -ag, n, s.v[i] - vf, *h, dt);
                 *f = law.force;
                 *pen = ag;
                 *pair = PointContact { face: fi, weights: nw, normal: law.normal };
@@ -473,6 +491,6 @@ impl FaceContact {
         self.point_force = out_f;
         self.penetration = out_pen;
         self.pairs = out_pair;
-        self.hist_new = std::mem::replace(&mut self.hist, out_hist);
+        self.hist = out_hist;
     }
 }

@@ -10,11 +10,15 @@
 //!
 //! **Lumped mass.** Row-sum of the consistent mass: m_a = Σ_gp ρ N_a(gp) w det J.
 //!
-//! **Critical step.** Δt_crit = min_e min(L_e / c_d, 2/ω_e) with c_d = √((λ+2G)/ρ),
-//! L_e = V_e / A_max,e (LS-DYNA's solid length) and ω_e the largest eigenfrequency of the
-//! element's M_e⁻¹K_e (power iteration at set-up; by the element eigenvalue inequality it
-//! bounds the mesh's highest frequency). The step used is `safety × Δt_crit`, safety = 0.9 by
-//! default (LS-DYNA's TSSFAC default; Abaqus/Explicit uses a similar margin).
+//! **Critical step.** Δt_crit = 2/ω_max of the assembled, unconstrained M⁻¹K, estimated at
+//! set-up by power iteration (×1.01 margin, the method converges from below). It is never
+//! taken below the element bound Δt_e = min_e min(L_e / c_d, 2/ω_e), c_d = √((λ+2G)/ρ),
+//! L_e = V_e / A_max,e (LS-DYNA's solid length), ω_e the largest eigenfrequency of M_e⁻¹K_e
+//! (by the element eigenvalue inequality ω_max ≤ max_e ω_e, so Δt_e is always stable); the
+//! element bound is also the fallback when the power iteration does not converge. For the
+//! cubic 2×2×2 hexahedron with ν = 0.3, 2/ω_e = 0.73 L/c_d, while the trapdoor plate's global
+//! value is 0.97 L/c_d. The step used is `safety × Δt_crit`, safety = 0.9 by default
+//! (LS-DYNA's TSSFAC default).
 //!
 //! **Sub-cycling.** [`Structure::advance`] splits one outer (SPH) step into
 //! n = ⌈Δt_outer / (safety Δt_crit)⌉ equal sub-steps with the external (contact) forces held.
@@ -210,23 +214,17 @@ impl Structure {
 
     fn compute_critical_step(&self) -> f64 {
         let cd = self.dilatational_speed();
-        let (lambda, shear) = (self.lambda, self.shear);
-        let omegas: Vec<f64> = self
-            .mesh
-            .elements
+        let (lambda, shear, rho) = (self.lambda, self.shear, self.material.density);
+        let element = self
+            .geom
             .par_iter()
-            .zip(self.geom.par_iter())
-            .map(|(conn, g)| {
-                let me: [f64; 8] = element_lumped_mass(g, self.material.density);
-                let _ = conn;
-                element_max_frequency(g, &me, lambda, shear)
-            })
-            .collect();
-        self.geom
-            .iter()
-            .zip(omegas)
-            .map(|(g, w)| (g.length / cd).min(2.0 / w))
-            .fold(f64::INFINITY, f64::min)
+            .map(|g| (g.length / cd).min(2.0 / element_max_frequency(g, &element_lumped_mass(g, rho), lambda, shear)))
+            .reduce(|| f64::INFINITY, f64::min);
+        match self.global_max_frequency() {
+            // 1 % margin: the power method converges from below
+            Some(w) => (2.0 / (1.01 * w)).max(element),
+            None => element,
+        }
     }
 
     /// c_d = √((λ + 2G)/ρ).
@@ -455,34 +453,40 @@ impl Structure {
             return;
         }
         self.stress_dirty = true;
-        let u = &self.u;
-        let conn = &self.mesh.elements;
-        let (kmat, kidx) = (&self.kmat, &self.kidx);
-        self.elem_f.par_iter_mut().with_min_len(64).zip(kidx.par_iter()).zip(conn.par_iter()).for_each(|((fe, &ki), c)| {
-            let mut ue = [0.0; 24];
-            for a in 0..8 {
-                ue[3 * a..3 * a + 3].copy_from_slice(&u[c[a]].0);
+        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements, inc_off: &self.inc_off, inc: &self.inc };
+        k.apply(&self.u, &mut self.elem_f, &mut self.f_int);
+    }
+
+    /// Largest eigenfrequency of the assembled, unconstrained M⁻¹K by power iteration on
+    /// M^{-½} K M^{-½}; `None` if it has not converged to 1e-4 in 300 iterations.
+    fn global_max_frequency(&self) -> Option<f64> {
+        let n = self.mass.len();
+        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements, inc_off: &self.inc_off, inc: &self.inc };
+        let mut y: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(((i * 7919) % 101) as f64 - 50.0, ((i * 104_729) % 103) as f64 - 51.0, ((i * 31) % 97) as f64 - 48.0))
+            .collect();
+        let mut u = vec![Vec3::ZERO; n];
+        let mut f = vec![Vec3::ZERO; n];
+        let mut ef = vec![[Vec3::ZERO; 8]; self.mesh.elements.len()];
+        let mut prev = 0.0;
+        for it in 0..300 {
+            let nrm: f64 = y.iter().map(|v| v.norm2()).sum::<f64>().sqrt();
+            for a in 0..n {
+                y[a] = y[a] * (1.0 / nrm);
+                u[a] = y[a] * (1.0 / self.mass[a].sqrt());
             }
-            let k = &kmat[576 * ki as usize..576 * (ki as usize + 1)];
-            for (a, fa) in fe.iter_mut().enumerate() {
-                for i in 0..3 {
-                    let row = &k[24 * (3 * a + i)..24 * (3 * a + i + 1)];
-                    let mut acc = 0.0;
-                    for j in 0..24 {
-                        acc += row[j] * ue[j];
-                    }
-                    fa.0[i] = -acc;
-                }
+            k.apply(&u, &mut ef, &mut f);
+            let mut rq = 0.0;
+            for a in 0..n {
+                y[a] = -f[a] * (1.0 / self.mass[a].sqrt()); // y ← M^{-½} K M^{-½} y
+                rq += y[a].dot(u[a] * self.mass[a].sqrt());
             }
-        });
-        let (off, inc, ef) = (&self.inc_off, &self.inc, &self.elem_f);
-        self.f_int.par_iter_mut().with_min_len(256).enumerate().for_each(|(n, f)| {
-            let mut s = Vec3::ZERO;
-            for &k in &inc[off[n]..off[n + 1]] {
-                s += ef[k / 8][k % 8];
+            if it > 20 && (rq - prev).abs() < 1e-4 * rq {
+                return Some(rq.sqrt());
             }
-            *f = s;
-        });
+            prev = rq;
+        }
+        None
     }
 
     /// ½ Σ m v².
@@ -524,6 +528,48 @@ impl Structure {
     /// Is this dof prescribed (support or motion)?
     pub fn is_constrained(&self, node: usize, dof: Dof) -> bool {
         !self.free[node][dof.index()]
+    }
+}
+
+/// The assembled stiffness operator f = −K u: per-element products into per-element slots
+/// (parallel), then a gather per node in fixed incidence order (deterministic).
+struct KOp<'a> {
+    kmat: &'a [f64],
+    kidx: &'a [u32],
+    conn: &'a [[usize; 8]],
+    inc_off: &'a [usize],
+    inc: &'a [usize],
+}
+
+impl KOp<'_> {
+    fn apply(&self, u: &[Vec3], elem_f: &mut [[Vec3; 8]], f: &mut [Vec3]) {
+        let kmat = self.kmat;
+        elem_f.par_iter_mut().with_min_len(64).zip(self.kidx.par_iter()).zip(self.conn.par_iter()).for_each(|((fe, &ki), c)| {
+            let mut ue = [0.0; 24];
+            for a in 0..8 {
+                ue[3 * a..3 * a + 3].copy_from_slice(&u[c[a]].0);
+            }
+            let k = &kmat[576 * ki as usize..576 * (ki as usize + 1)];
+            for (a, fa) in fe.iter_mut().enumerate() {
+                for i in 0..3 {
+                    let row = &k[24 * (3 * a + i)..24 * (3 * a + i + 1)];
+                    let mut acc = 0.0;
+                    for j in 0..24 {
+                        acc += row[j] * ue[j];
+                    }
+                    fa.0[i] = -acc;
+                }
+            }
+        });
+        let (off, inc) = (self.inc_off, self.inc);
+        let ef = &*elem_f;
+        f.par_iter_mut().with_min_len(256).enumerate().for_each(|(n, fn_)| {
+            let mut s = Vec3::ZERO;
+            for &k in &inc[off[n]..off[n + 1]] {
+                s += ef[k / 8][k % 8];
+            }
+            *fn_ = s;
+        });
     }
 }
 
