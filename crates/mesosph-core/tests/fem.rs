@@ -553,3 +553,36 @@ fn block_on_incline_sticks_or_slides_with_coulomb_acceleration() {
         }
     }
 }
+
+/// The global (power-iteration) stable step is stable on the trapdoor: 5000 undamped
+/// sub-steps from a rough initial velocity field keep the energy bounded (an unstable mode
+/// would grow by orders of magnitude); the state stays finite.
+#[test]
+fn trapdoor_global_stable_step_is_stable() {
+    let mut s = StructureConfig::trapdoor(0.03, 0.0, 0.0, false).build("structure").unwrap();
+    let n = s.positions().len();
+    let v: Vec<Vec3> = (0..n).map(|i| Vec3::new(((i * 37) % 11) as f64 - 5.0, ((i * 53) % 13) as f64 - 6.0, ((i * 71) % 7) as f64 - 3.0)).collect();
+    s.set_state(&vec![Vec3::ZERO; n], &v);
+    let e0 = s.kinetic_energy();
+    let dt = s.stable_step();
+    let mut emax: f64 = 0.0;
+    for k in 0..5000 {
+        s.step(dt);
+        if k % 50 == 0 {
+            emax = emax.max(s.kinetic_energy() + s.strain_energy());
+        }
+    }
+    s.check_finite().unwrap();
+    println!("trapdoor stability: dt = {dt:.3e} s, max E / E0 over 5000 sub-steps = {:.3}", emax / e0);
+    assert!(emax / e0 < 3.0);
+    // and the estimate is tight: 1.05 Δt_crit is unstable
+    let mut s2 = StructureConfig::trapdoor(0.03, 0.0, 0.0, false).build("structure").unwrap();
+    s2.set_state(&vec![Vec3::ZERO; n], &v);
+    let dt2 = 1.05 * s2.critical_step();
+    for _ in 0..5000 {
+        s2.step(dt2);
+    }
+    let grow = (s2.kinetic_energy() + s2.strain_energy()) / e0;
+    println!("trapdoor at 1.05 dt_crit: E / E0 after 5000 sub-steps = {grow:.3e}");
+    assert!(!(grow < 1e3));
+}

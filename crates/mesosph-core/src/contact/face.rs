@@ -282,6 +282,13 @@ impl FaceContact {
     pub fn total_master_force(&self) -> Vec3 {
         self.node_force.iter().fold(Vec3::ZERO, |s, f| s + *f)
     }
+    /// Contact pressure per master face: normal force / current face area (Pa).
+    pub fn face_pressure(&self, master: &MasterFaces, out: &mut [f64]) {
+        for (f, (o, nodes)) in out.iter_mut().zip(master.faces).enumerate() {
+            let q = [master.x[nodes[0]], master.x[nodes[1]], master.x[nodes[2]], master.x[nodes[3]]];
+            *o = self.face_normal_force[f] / crate::fem::hex8::quad_area(&q);
+        }
+    }
     /// Number of points in contact.
     pub fn active(&self) -> usize {
         self.pairs.iter().filter(|p| p.face != NONE).count()

@@ -525,6 +525,17 @@ impl Structure {
         }
         Some(r)
     }
+    /// Chokepoint check (architecture habit 12): the first node with a non-finite
+    /// displacement or velocity, as an error a user can act on.
+    pub fn check_finite(&self) -> Result<(), String> {
+        match (0..self.u.len()).find(|&i| !(self.u[i].is_finite() && self.v[i].is_finite())) {
+            None => Ok(()),
+            Some(i) => Err(format!(
+                "structure node {i} at {:?} has a non-finite state at t = {:e} s (sub-step {}); is the outer step or the contact stiffness too large?",
+                self.mesh.nodes[i].0, self.time, self.substeps
+            )),
+        }
+    }
     /// Is this dof prescribed (support or motion)?
     pub fn is_constrained(&self, node: usize, dof: Dof) -> bool {
         !self.free[node][dof.index()]
