@@ -584,5 +584,5 @@ fn trapdoor_global_stable_step_is_stable() {
     }
     let grow = (s2.kinetic_energy() + s2.strain_energy()) / e0;
     println!("trapdoor at 1.05 dt_crit: E / E0 after 5000 sub-steps = {grow:.3e}");
-    assert!(!(grow < 1e3));
+    assert!(grow.is_nan() || grow > 1e3, "blow-up expected");
 }

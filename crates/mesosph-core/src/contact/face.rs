@@ -31,6 +31,10 @@
 //!   projection, §5.2 penalty regularisation of Coulomb friction (elastic stick, return map).
 //! * Cundall & Strack (1979) Géotechnique 29:47–65 (incremental tangential spring, Coulomb cap).
 
+// Index loops over fixed-size element arrays read like the formulas; `!(a > b)` comparisons
+// deliberately reject NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
+
 use crate::fem::hex8::{quad_shape, quad_tangents};
 use crate::fem::{Face, Structure};
 use crate::math::Vec3;
@@ -261,7 +265,7 @@ impl FaceContact {
     /// Follow a permutation of the particle store (new index i holds old point `perm[i]`), so
     /// that the stick history stays with its particle.
     pub fn permute_points(&mut self, perm: &[usize]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize]) {
+        fn apply<T: Copy>(v: &mut [T], perm: &[usize]) {
             let old = v.clone();
             for (i, &p) in perm.iter().enumerate() {
                 v[i] = old[p];
@@ -459,7 +463,7 @@ impl FaceContact {
                     let (xs, xt) = quad_tangents(&q, ss, tt);
                     let n = xs.cross(xt).normalized();
                     let g = (x - xf).dot(n) - p.offset;
-                    if g < 0.0 && g > -p.max_depth && best.map_or(true, |b| g.abs() < b.0) {
+                    if g < 0.0 && g > -p.max_depth && best.is_none_or(|b| g.abs() < b.0) {
                         best = Some((g.abs(), fi, ss, tt));
                     }
                 }

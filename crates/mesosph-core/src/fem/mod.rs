@@ -28,6 +28,10 @@
 //! * Flanagan & Belytschko (1981) IJNME 17:679–706 (hexahedron time-step bounds).
 //! * Timoshenko & Goodier (1970) *Theory of Elasticity*: cantilever end deflection.
 
+// Index loops over fixed-size element arrays read like the formulas; `!(a > b)` comparisons
+// deliberately reject NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
+
 pub mod hex8;
 pub mod mesh;
 pub mod mesher;
