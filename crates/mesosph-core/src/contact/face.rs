@@ -266,7 +266,7 @@ impl FaceContact {
     /// that the stick history stays with its particle.
     pub fn permute_points(&mut self, perm: &[usize]) {
         fn apply<T: Copy>(v: &mut [T], perm: &[usize]) {
-            let old = v.clone();
+            let old = v.to_vec();
             for (i, &p) in perm.iter().enumerate() {
                 v[i] = old[p];
             }
