@@ -586,3 +586,97 @@ fn trapdoor_global_stable_step_is_stable() {
     println!("trapdoor at 1.05 dt_crit: E / E0 after 5000 sub-steps = {grow:.3e}");
     assert!(grow.is_nan() || grow > 1e3, "blow-up expected");
 }
+
+/// Newton closest-point projection on a warped bilinear quad agrees with a brute-force search
+/// over a 2001² parameter grid (distance within the grid resolution).
+#[test]
+fn closest_point_projection_on_warped_quad() {
+    use mesosph_core::contact::face::project_on_quad;
+    use mesosph_core::fem::hex8::quad_shape;
+    let q = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.011, 0.001, 0.0008), Vec3::new(0.012, 0.010, -0.0005), Vec3::new(-0.001, 0.009, 0.0012)];
+    let at = |s: f64, t: f64| {
+        let n = quad_shape(s, t);
+        q[0] * n[0] + q[1] * n[1] + q[2] * n[2] + q[3] * n[3]
+    };
+    let mut worst: f64 = 0.0;
+    for p in [Vec3::new(0.004, 0.003, -0.0007), Vec3::new(0.009, 0.007, 0.0011), Vec3::new(0.0055, 0.005, 0.002)] {
+        let (s, t) = project_on_quad(&q, p);
+        let dn = (at(s, t) - p).norm();
+        let mut db = f64::INFINITY;
+        let m = 2000;
+        for i in 0..=m {
+            for j in 0..=m {
+                let (ss, tt) = (-1.0 + 2.0 * i as f64 / m as f64, -1.0 + 2.0 * j as f64 / m as f64);
+                db = db.min((at(ss, tt) - p).norm());
+            }
+        }
+        assert!(s.abs() <= 1.0 && t.abs() <= 1.0);
+        assert!(dn <= db + 1e-15, "Newton {dn} worse than brute force {db}");
+        worst = worst.max(db - dn);
+    }
+    println!("projection: brute-force distance − Newton distance ≤ {worst:.2e} m (grid spacing 1e-3 in ξ)");
+    assert!(worst < 1e-7);
+}
+
+/// Edges: a point just inside the x+ side of the door (below its top) is pushed out along +x
+/// by the side face (smallest |g|); a point just beyond the edge and above the side face
+/// has no contact; the per-face pressure of the resting point is its weight / face area.
+#[test]
+fn edge_points_choose_the_nearest_face() {
+    let cfg = StructureConfig::trapdoor(0.03, 0.0, 0.0, true);
+    let mut c = Coupled::new(&cfg, FaceContactParams::new(0.3), vec![Vec3::new(0.075 - 2e-5, 0.1, -1e-3), Vec3::new(0.075 + 1e-4, 0.2, -1e-5), Vec3::new(0.0, 0.15, -1e-5)], Vec3::ZERO);
+    c.contact(DT_SPH);
+    let f = &c.fc.point_force;
+    println!("edge: side point force {:?}, outside point force {:?}", f[0].0, f[1].0);
+    assert!((f[0][0] - 2e-5 * K_P).abs() < 1e-9 * K_P && f[0][2].abs() < 1e-12);
+    assert_eq!(f[1], Vec3::ZERO);
+    assert!((f[2][2] - 1e-5 * K_P).abs() < 1e-9 * K_P);
+    let master = MasterFaces { faces: &c.faces, stiffness: &c.kf, x: c.s.positions(), v: c.s.velocities() };
+    let mut pr = vec![0.0; c.faces.len()];
+    c.fc.face_pressure(&master, &mut pr);
+    let total: f64 = pr.iter().zip(&c.faces).map(|(p, f)| p * mesosph_core::fem::hex8::quad_area(&[master.x[f[0]], master.x[f[1]], master.x[f[2]], master.x[f[3]]])).sum();
+    assert!((total - (f[0].norm() + f[2].norm())).abs() < 1e-12);
+}
+
+/// Restart round trip: a coupled drop run split in two, with the structure and contact state
+/// serialised (bincode) and restored into fresh objects, continues bit for bit.
+#[test]
+fn structure_and_contact_restart_is_bitwise() {
+    let cfg = {
+        let mut c = StructureConfig::trapdoor(0.03, 0.0, 0.0, false);
+        c.motions.clear();
+        c.supports = vec![support("bottom", &XYZ)];
+        c
+    };
+    let make = || {
+        let mut c = Coupled::new(&cfg, FaceContactParams::new(0.3), vec![Vec3::new(0.0031, 0.1517, 2e-5), Vec3::new(0.02, 0.1, 1e-5)], Vec3::new(0.0, 0.0, -G));
+        c.v[0] = Vec3::new(0.01, 0.0, -0.15);
+        c.v[1] = Vec3::new(-0.02, 0.01, -0.05);
+        c
+    };
+    let mut a = make();
+    for _ in 0..30 {
+        a.step(DT_SPH);
+    }
+    // split in the middle of both contacts, with stick history
+    assert_eq!(a.fc.active(), 2);
+    assert!(a.fc.tangential_history().iter().all(|h| h.norm() > 0.0));
+    let sbytes = bincode::serialize(&a.s.state()).unwrap();
+    let cbytes = bincode::serialize(&a.fc.state()).unwrap();
+    let (x, v) = (a.x.clone(), a.v.clone());
+    let mut b = make();
+    b.s.restore(&bincode::deserialize(&sbytes).unwrap()).unwrap();
+    b.fc.restore(&bincode::deserialize(&cbytes).unwrap());
+    b.x = x;
+    b.v = v;
+    b.started = true;
+    for _ in 0..100 {
+        a.step(DT_SPH);
+        b.step(DT_SPH);
+    }
+    assert_eq!(a.x, b.x);
+    assert_eq!(a.v, b.v);
+    assert_eq!(a.s.displacements(), b.s.displacements());
+    assert_eq!(a.s.velocities(), b.s.velocities());
+    assert_eq!(a.fc.tangential_history(), b.fc.tangential_history());
+}

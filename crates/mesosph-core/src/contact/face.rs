@@ -202,7 +202,7 @@ pub fn project_on_quad(q: &[Vec3; 4], p: Vec3) -> (f64, f64) {
 }
 
 /// Per-point contact record.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PointContact {
     /// Master face index, `u32::MAX` when not in contact.
     pub face: u32,
@@ -213,6 +213,17 @@ pub struct PointContact {
 }
 
 const NONE: u32 = u32::MAX;
+
+/// The per-point contact state for checkpoints (the stick history and the last pairs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaceContactState {
+    pub pairs: Vec<PointContact>,
+    pub tangential: Vec<Vec3>,
+    pub point_force: Vec<Vec3>,
+    pub penetration: Vec<f64>,
+    pub node_force: Vec<Vec3>,
+    pub face_normal_force: Vec<f64>,
+}
 
 /// Contact state and pre-sized output buffers for one slave set against one master surface.
 #[derive(Clone, Debug, Default)]
@@ -276,6 +287,27 @@ impl FaceContact {
         apply(&mut self.penetration, perm);
         apply(&mut self.pairs, perm);
         apply(&mut self.hist, perm);
+    }
+
+    /// Snapshot for a checkpoint.
+    pub fn state(&self) -> FaceContactState {
+        FaceContactState {
+            pairs: self.pairs.clone(),
+            tangential: self.hist.clone(),
+            point_force: self.point_force.clone(),
+            penetration: self.penetration.clone(),
+            node_force: self.node_force.clone(),
+            face_normal_force: self.face_normal_force.clone(),
+        }
+    }
+    /// Restore a snapshot (buffers take the snapshot's sizes).
+    pub fn restore(&mut self, st: &FaceContactState) {
+        self.pairs.clone_from(&st.pairs);
+        self.hist.clone_from(&st.tangential);
+        self.point_force.clone_from(&st.point_force);
+        self.penetration.clone_from(&st.penetration);
+        self.node_force.clone_from(&st.node_force);
+        self.face_normal_force.clone_from(&st.face_normal_force);
     }
 
     /// Tangential (stick) force history per point.

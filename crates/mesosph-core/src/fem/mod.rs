@@ -41,7 +41,7 @@ pub mod solver;
 pub use mesh::{Face, Mesh};
 pub use mesher::BoxMesh;
 pub use motion::{Curve, Dof, MotionConfig, MotionKind, SupportConfig};
-pub use solver::Structure;
+pub use solver::{Structure, StructureState};
 
 use serde::{Deserialize, Serialize};
 

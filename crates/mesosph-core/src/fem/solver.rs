@@ -33,6 +33,19 @@ use super::motion::{Dof, MotionConfig, MotionKind, SupportConfig};
 use super::FemMaterial;
 use crate::math::{Sym3, Vec3};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The evolving state of a structure, for checkpoints: restoring it continues the run
+/// bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StructureState {
+    pub time: f64,
+    pub substeps: u64,
+    pub u: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub a: Vec<Vec3>,
+    pub f_ext: Vec<Vec3>,
+}
 
 /// What drives a constrained degree of freedom.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -317,6 +330,29 @@ impl Structure {
     /// The external nodal forces currently held.
     pub fn external_forces(&self) -> &[Vec3] {
         &self.f_ext
+    }
+
+    /// Snapshot of the evolving state (checkpoint).
+    pub fn state(&self) -> StructureState {
+        StructureState { time: self.time, substeps: self.substeps, u: self.u.clone(), v: self.v.clone(), a: self.a.clone(), f_ext: self.f_ext.clone() }
+    }
+    /// Restore a snapshot taken from a structure built from the same configuration.
+    pub fn restore(&mut self, st: &StructureState) -> Result<(), String> {
+        let n = self.u.len();
+        if st.u.len() != n || st.v.len() != n || st.a.len() != n || st.f_ext.len() != n {
+            return Err(format!("structure checkpoint has {} nodes, the mesh has {n}", st.u.len()));
+        }
+        self.time = st.time;
+        self.substeps = st.substeps;
+        self.u.copy_from_slice(&st.u);
+        self.v.copy_from_slice(&st.v);
+        self.f_ext.copy_from_slice(&st.f_ext);
+        for i in 0..n {
+            self.x[i] = self.mesh.nodes[i] + self.u[i];
+        }
+        self.compute_internal_force();
+        self.a.copy_from_slice(&st.a);
+        Ok(())
     }
 
     /// Overwrite the state (tests, restart): displacement and velocity per node.
