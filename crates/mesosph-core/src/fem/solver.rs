@@ -597,15 +597,17 @@ impl KOp<'_> {
                 ue[3 * a..3 * a + 3].copy_from_slice(&u[c[a]].0);
             }
             let k = &kmat[576 * ki as usize..576 * (ki as usize + 1)];
-            for (a, fa) in fe.iter_mut().enumerate() {
-                for i in 0..3 {
-                    let row = &k[24 * (3 * a + i)..24 * (3 * a + i + 1)];
-                    let mut acc = 0.0;
-                    for j in 0..24 {
-                        acc += row[j] * ue[j];
-                    }
-                    fa.0[i] = -acc;
+            // K_e is symmetric: accumulate f = Σ_j K[j, :] u_j (24 independent, vectorisable
+            // accumulators instead of 24 serial dot products)
+            let mut acc = [0.0; 24];
+            for (j, &uj) in ue.iter().enumerate() {
+                let row = &k[24 * j..24 * j + 24];
+                for i in 0..24 {
+                    acc[i] += row[i] * uj;
                 }
+            }
+            for (a, fa) in fe.iter_mut().enumerate() {
+                *fa = Vec3::new(-acc[3 * a], -acc[3 * a + 1], -acc[3 * a + 2]);
             }
         });
         let (off, inc) = (self.inc_off, self.inc);
@@ -650,6 +652,14 @@ fn element_stiffnesses(mesh: &Mesh, geom: &[Hex8Geometry], lambda: f64, shear: f
                     for i in 0..3 {
                         k[24 * (3 * a + i) + j] = -f[a].0[i];
                     }
+                }
+            }
+            // exact symmetry (it holds to round-off): the accumulation above relies on it
+            for i in 0..24 {
+                for j in 0..i {
+                    let m = 0.5 * (k[24 * i + j] + k[24 * j + i]);
+                    k[24 * i + j] = m;
+                    k[24 * j + i] = m;
                 }
             }
             kmat.extend_from_slice(&k);
