@@ -50,6 +50,10 @@ fn fem(c: &mut Criterion) {
     c.bench_function(&format!("face contact: {np} points, {} faces, {active} active", faces.len()), |b| {
         b.iter(|| fc.compute(&p, &slaves, &master, DT_SPH))
     });
+    // the same points lifted 1 m: pure pass cost (no candidate faces)
+    let far: Vec<Vec3> = x.iter().map(|q| *q + Vec3::new(0.0, 0.0, 1.0)).collect();
+    let slaves_far = SlavePoints { x: &far, v: &v, mass: &m, stiffness: &k };
+    c.bench_function(&format!("face contact: {np} points, none near the faces"), |b| b.iter(|| fc.compute(&p, &slaves_far, &master, DT_SPH)));
 }
 
 criterion_group! {

@@ -231,6 +231,7 @@ pub struct FaceContact {
     // broad phase
     origin: Vec3,
     cell: f64,
+    inv_cell: f64,
     dims: [usize; 3],
     cell_start: Vec<usize>,
     cell_faces: Vec<u32>,
@@ -242,6 +243,8 @@ pub struct FaceContact {
     /// Penetration −g (≥ 0) of each point; 0 when not in contact.
     pub penetration: Vec<f64>,
     pub pairs: Vec<PointContact>,
+    /// Compact copy of `pairs[i].face` (4 bytes per point: the idle-point scan reads only this).
+    face_of: Vec<u32>,
     hist: Vec<Vec3>,
     // per master node / face
     /// Force on each master node (−N_k f summed in point order).
@@ -256,6 +259,7 @@ impl FaceContact {
             point_force: vec![Vec3::ZERO; n_points],
             penetration: vec![0.0; n_points],
             pairs: vec![PointContact { face: NONE, ..Default::default() }; n_points],
+            face_of: vec![NONE; n_points],
             hist: vec![Vec3::ZERO; n_points],
             node_force: vec![Vec3::ZERO; n_nodes],
             face_normal_force: vec![0.0; n_faces],
@@ -270,6 +274,7 @@ impl FaceContact {
         self.point_force.resize(n, Vec3::ZERO);
         self.penetration.resize(n, 0.0);
         self.pairs.resize(n, PointContact { face: NONE, ..Default::default() });
+        self.face_of.resize(n, NONE);
         self.hist.resize(n, Vec3::ZERO);
     }
 
@@ -286,6 +291,7 @@ impl FaceContact {
         apply(&mut self.point_force, perm);
         apply(&mut self.penetration, perm);
         apply(&mut self.pairs, perm);
+        apply(&mut self.face_of, perm);
         apply(&mut self.hist, perm);
     }
 
@@ -303,6 +309,7 @@ impl FaceContact {
     /// Restore a snapshot (buffers take the snapshot's sizes).
     pub fn restore(&mut self, st: &FaceContactState) {
         self.pairs.clone_from(&st.pairs);
+        self.face_of = self.pairs.iter().map(|p| p.face).collect();
         self.hist.clone_from(&st.tangential);
         self.point_force.clone_from(&st.point_force);
         self.penetration.clone_from(&st.penetration);
@@ -327,7 +334,7 @@ impl FaceContact {
     }
     /// Number of points in contact.
     pub fn active(&self) -> usize {
-        self.pairs.iter().filter(|p| p.face != NONE).count()
+        self.face_of.iter().filter(|&&f| f != NONE).count()
     }
 
     fn build_grid(&mut self, p: &FaceContactParams, m: &MasterFaces) {
@@ -366,9 +373,10 @@ impl FaceContact {
         // cell ≥ the largest inflated face box (a face spans ≤ 2 cells per axis), ≤ 1024 cells per axis
         let span = (0..3).map(|d| ghi.0[d] - glo.0[d]).fold(0.0, f64::max);
         self.cell = ext.max(span / 1000.0);
+        self.inv_cell = 1.0 / self.cell;
         self.origin = glo;
         for d in 0..3 {
-            self.dims[d] = ((ghi.0[d] - glo.0[d]) / self.cell).floor() as usize + 1;
+            self.dims[d] = ((ghi.0[d] - glo.0[d]) * self.inv_cell) as usize + 1;
         }
         let ncell = self.dims[0] * self.dims[1] * self.dims[2];
         self.cell_start.clear();
@@ -414,12 +422,13 @@ impl FaceContact {
         self.cell_start[0] = 0;
     }
 
+    // (`as usize` truncation instead of `floor`: on baseline x86-64, floor is a libm call)
     #[inline]
     fn cell_of(&self, x: Vec3) -> [usize; 3] {
         let mut c = [0usize; 3];
         for d in 0..3 {
-            let r = ((x.0[d] - self.origin.0[d]) / self.cell).floor();
-            c[d] = (r.max(0.0) as usize).min(self.dims[d] - 1);
+            let r = (x.0[d] - self.origin.0[d]) * self.inv_cell;
+            c[d] = if r > 0.0 { (r as usize).min(self.dims[d] - 1) } else { 0 };
         }
         c
     }
@@ -428,11 +437,14 @@ impl FaceContact {
     fn cell_index(&self, x: Vec3) -> Option<usize> {
         let mut c = [0usize; 3];
         for d in 0..3 {
-            let r = ((x.0[d] - self.origin.0[d]) / self.cell).floor();
-            if !(r >= 0.0) || r as usize >= self.dims[d] {
+            let r = (x.0[d] - self.origin.0[d]) * self.inv_cell;
+            if !(r >= 0.0) {
                 return None;
             }
             c[d] = r as usize;
+            if c[d] >= self.dims[d] {
+                return None;
+            }
         }
         Some(c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2]))
     }
@@ -453,6 +465,7 @@ impl FaceContact {
         let mut out_f = std::mem::take(&mut self.point_force);
         let mut out_pen = std::mem::take(&mut self.penetration);
         let mut out_pair = std::mem::take(&mut self.pairs);
+        let mut out_face = std::mem::take(&mut self.face_of);
         let mut out_hist = std::mem::take(&mut self.hist);
         let grid = &*self;
         let (cs, cf, lo, hi) = (&grid.cell_start, &grid.cell_faces, &grid.face_lo, &grid.face_hi);
@@ -464,18 +477,20 @@ impl FaceContact {
             .zip(out_pen.par_iter_mut())
             .zip(out_pair.par_iter_mut())
             .zip(out_hist.par_iter_mut())
+            .zip(out_face.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (((f, pen), pair), h))| {
-                let clear = |f: &mut Vec3, pen: &mut f64, pair: &mut PointContact, h: &mut Vec3| {
-                    if pair.face != NONE {
+            .for_each(|(i, ((((f, pen), pair), h), fo))| {
+                let clear = |f: &mut Vec3, pen: &mut f64, pair: &mut PointContact, h: &mut Vec3, fo: &mut u32| {
+                    if *fo != NONE {
                         *f = Vec3::ZERO;
                         *pen = 0.0;
                         *pair = PointContact { face: NONE, weights: [0.0; 4], normal: 0.0 };
                         *h = Vec3::ZERO;
+                        *fo = NONE;
                     }
                 };
                 let x = s.x[i];
-                let Some(c) = grid.cell_index(x) else { return clear(f, pen, pair, h) };
+                let Some(c) = grid.cell_index(x) else { return clear(f, pen, pair, h, fo) };
                 let mut best: Option<(f64, u32, f64, f64)> = None; // (|g|, face, s, t)
                 for &fi in &cf[cs[c]..cs[c + 1]] {
                     let fu = fi as usize;
@@ -499,7 +514,7 @@ impl FaceContact {
                         best = Some((g.abs(), fi, ss, tt));
                     }
                 }
-                let Some((ag, fi, ss, tt)) = best else { return clear(f, pen, pair, h) };
+                let Some((ag, fi, ss, tt)) = best else { return clear(f, pen, pair, h, fo) };
                 let fu = fi as usize;
                 let nd = m.faces[fu];
                 let q = [m.x[nd[0]], m.x[nd[1]], m.x[nd[2]], m.x[nd[3]]];
@@ -513,6 +528,7 @@ impl FaceContact {
                 *pen = ag;
                 *pair = PointContact { face: fi, weights: nw, normal: law.normal };
                 *h = law.tangential;
+                *fo = fi;
             });
         // ordered reduction onto the master
         for v in self.node_force.iter_mut() {
@@ -521,10 +537,11 @@ impl FaceContact {
         for v in self.face_normal_force.iter_mut() {
             *v = 0.0;
         }
-        for (pair, f) in out_pair.iter().zip(&out_f) {
-            if pair.face == NONE {
+        for (i, &fo) in out_face.iter().enumerate() {
+            if fo == NONE {
                 continue;
             }
+            let (pair, f) = (&out_pair[i], &out_f[i]);
             let fu = pair.face as usize;
             for k in 0..4 {
                 self.node_force[m.faces[fu][k]] -= *f * pair.weights[k];
@@ -534,6 +551,7 @@ impl FaceContact {
         self.point_force = out_f;
         self.penetration = out_pen;
         self.pairs = out_pair;
+        self.face_of = out_face;
         self.hist = out_hist;
     }
 }
