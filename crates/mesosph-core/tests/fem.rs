@@ -680,3 +680,44 @@ fn structure_and_contact_restart_is_bitwise() {
     assert_eq!(a.s.velocities(), b.s.velocities());
     assert_eq!(a.fc.tangential_history(), b.fc.tangential_history());
 }
+
+/// Points resting on a door that is lowered (bottom face driven by the velocity curve
+/// 0 → −15 mm/s over 0.05 s, then constant): the door force is m(g − a) during the ramp
+/// (a = 0.3 m/s²) and m g after it, for the elastic (sub-cycled) and the rigid door alike.
+#[test]
+fn lowered_door_force_follows_m_g_minus_a() {
+    let pts: Vec<Vec3> = (0..9).map(|i| Vec3::new(-0.02 + 0.02 * (i % 3) as f64, -0.02 + 0.02 * (i / 3) as f64, -M_P * G / K_P)).collect();
+    let mtot = 9.0 * M_P;
+    let mut forces = [[0.0; 2]; 2];
+    for (r, rigid) in [false, true].into_iter().enumerate() {
+        let mut cfg = small_plate(rigid);
+        cfg.supports = vec![support("bottom", &[Dof::X, Dof::Y])];
+        cfg.motions = vec![MotionConfig { node_set: "bottom".into(), dofs: vec![Dof::Z], kind: MotionKind::Velocity, curve: Curve(vec![[0.0, 0.0], [0.05, -0.015]]) }];
+        let mut c = Coupled::new(&cfg, FaceContactParams { damping_ratio: 0.3, ..FaceContactParams::new(0.3) }, pts.clone(), Vec3::new(0.0, 0.0, -G));
+        let (mut ramp, mut nr, mut cruise, mut nc) = (0.0, 0, 0.0, 0);
+        while c.s.time() < 0.1 {
+            c.step(DT_SPH);
+            let t = c.s.time();
+            let f: f64 = c.fc.face_normal_force.iter().sum();
+            if (0.01..0.045).contains(&t) {
+                ramp += f;
+                nr += 1;
+            } else if t > 0.06 {
+                cruise += f;
+                nc += 1;
+            }
+        }
+        forces[r] = [ramp / nr as f64, cruise / nc as f64];
+        let (f_ramp, f_cruise) = (mtot * (G - 0.3), mtot * G);
+        let (e1, e2) = ((forces[r][0] - f_ramp).abs() / f_ramp, (forces[r][1] - f_cruise).abs() / f_cruise);
+        let uz = c.s.displacements()[0][2];
+        println!("lowered door ({}): ramp force error {e1:.2e}, cruise force error {e2:.2e}, door u_z = {uz:.4e} m", if rigid { "rigid" } else { "elastic" });
+        assert!(e1 < 5e-3 && e2 < 5e-3);
+        // door displacement at t: ramp 0.05 s (−0.375 mm) then −15 mm/s
+        let t = c.s.time();
+        assert!((uz - (-0.015 * 0.025 - 0.015 * (t - 0.05))).abs() < 1e-12);
+    }
+    let d = (forces[0][0] - forces[1][0]).abs().max((forces[0][1] - forces[1][1]).abs()) / (mtot * G);
+    println!("lowered door: elastic vs rigid door force difference {d:.2e}");
+    assert!(d < 0.01);
+}

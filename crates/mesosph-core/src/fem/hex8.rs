@@ -13,6 +13,9 @@
 
 use crate::math::{Sym3, Vec3};
 
+/// VTK cell type of this element (VTK_HEXAHEDRON).
+pub const VTK_CELL_TYPE: u8 = 12;
+
 /// Natural coordinates of the 8 nodes (VTK_HEXAHEDRON order).
 pub const NODE_XI: [[f64; 3]; 8] = [
     [-1.0, -1.0, -1.0],

@@ -374,9 +374,12 @@ impl Structure {
 
     /// Sub-cycle one outer step: n = ⌈dt_outer / stable_step⌉ equal sub-steps with the
     /// external forces `f_ext` (one per node) held. Returns n. A rigid structure takes one
-    /// exact step.
+    /// exact step. `dt_outer <= 0` only updates the held forces (returns 0).
     pub fn advance(&mut self, dt_outer: f64, f_ext: &[Vec3]) -> usize {
         self.set_external_forces(f_ext);
+        if !(dt_outer > 0.0) {
+            return 0;
+        }
         let n = if self.rigid { 1 } else { (dt_outer / self.stable_step()).ceil().max(1.0) as usize };
         let h = dt_outer / n as f64;
         for _ in 0..n {
@@ -385,8 +388,9 @@ impl Structure {
         n
     }
 
-    /// One central-difference (sub-)step of size dt with the held external forces.
+    /// One central-difference (sub-)step of size dt > 0 with the held external forces.
     pub fn step(&mut self, dt: f64) {
+        debug_assert!(dt > 0.0, "structure step dt = {dt} must be > 0");
         let t = self.time;
         if self.rigid {
             self.rigid_step(t, dt);
