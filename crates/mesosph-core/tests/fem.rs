@@ -277,6 +277,12 @@ fn config_rejects_unknown_keys_and_reports_key_paths() {
     let bad = good.replace("[0.05,-0.015]", "[0,-0.015]");
     let e = serde_json::from_str::<StructureConfig>(&bad).unwrap().validate("structure").unwrap_err();
     assert!(e.starts_with("structure.motions[0].curve[1]"), "{e}");
+    // contact parameters: defaults, unknown keys, key paths
+    let p: mesosph_core::contact::face::FaceContactParams = serde_json::from_str(r#"{"mu": 0.5}"#).unwrap();
+    assert_eq!((p.k1, p.damping_ratio, p.kt_ratio, p.offset), (0.1, 0.1, 1.0, 0.0));
+    assert!(serde_json::from_str::<mesosph_core::contact::face::FaceContactParams>(r#"{"mu": 0.5, "k2": 1}"#).is_err());
+    let bad = mesosph_core::contact::face::FaceContactParams { mu: -0.1, ..p };
+    assert_eq!(bad.validate("contact.trapdoor").unwrap_err(), "contact.trapdoor.mu: -0.1 must be >= 0");
 }
 
 // ================================================================== face contact (T5)
@@ -720,4 +726,23 @@ fn lowered_door_force_follows_m_g_minus_a() {
     let d = (forces[0][0] - forces[1][0]).abs().max((forces[0][1] - forces[1][1]).abs()) / (mtot * G);
     println!("lowered door: elastic vs rigid door force difference {d:.2e}");
     assert!(d < 0.01);
+}
+
+/// FE sub-steps do not depend on the thread count (per-element slots, fixed-order gather).
+#[test]
+fn structure_is_thread_count_deterministic() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            let mut s = StructureConfig::trapdoor(0.03, 0.015, 0.0, false).build("structure").unwrap();
+            let nn = s.positions().len();
+            let f: Vec<Vec3> = (0..nn).map(|i| Vec3::new(0.0, 0.01 * (i % 3) as f64, -((i * 7) % 5) as f64)).collect();
+            for _ in 0..50 {
+                s.advance(DT_SPH, &f);
+            }
+            (s.displacements().to_vec(), s.stresses().to_vec())
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.0 == b.0 && a.1 == b.1);
+    assert!(a.0.iter().any(|u| u[2] != 0.0));
 }
