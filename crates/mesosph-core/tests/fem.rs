@@ -735,7 +735,7 @@ fn structure_is_thread_count_deterministic() {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
             let mut s = StructureConfig::trapdoor(0.03, 0.015, 0.0, false).build("structure").unwrap();
             let nn = s.positions().len();
-            let f: Vec<Vec3> = (0..nn).map(|i| Vec3::new(0.0, 0.01 * (i % 3) as f64, -((i * 7) % 5) as f64)).collect();
+            let f: Vec<Vec3> = (0..nn).map(|i| Vec3::new(0.0, 0.01 * (i % 3) as f64, -(((i * 7) % 5) as f64))).collect();
             for _ in 0..50 {
                 s.advance(DT_SPH, &f);
             }
