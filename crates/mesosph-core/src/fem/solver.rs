@@ -24,8 +24,8 @@
 //! n = ⌈Δt_outer / (safety Δt_crit)⌉ equal sub-steps with the external (contact) forces held.
 //!
 //! **Determinism.** Element forces are computed in parallel into per-element slots and
-//! gathered per node in a fixed (node, element, local node) order: results do not depend on
-//! the thread count.
+//! summed into the nodes serially in element order: results do not depend on the thread
+//! count.
 
 use super::hex8::{gauss_points, shape, Hex8Geometry};
 use super::mesh::Mesh;
@@ -86,9 +86,6 @@ pub struct Structure {
     kidx: Vec<u32>,
     /// Per-motion displacement increment of the current step (velocity curves).
     motion_du: Vec<f64>,
-    // node → (element·8 + local) incidence, CSR, ordered by element
-    inc_off: Vec<usize>,
-    inc: Vec<usize>,
     free: Vec<[bool; 3]>,
     cons: Vec<Constraint>,
     motions: Vec<MotionConfig>,
@@ -133,24 +130,6 @@ impl Structure {
                 }
             }
             geom.push(g);
-        }
-        // incidence CSR in (node, element, local) order
-        let mut count = vec![0usize; nn + 1];
-        for conn in &mesh.elements {
-            for &n in conn {
-                count[n + 1] += 1;
-            }
-        }
-        for i in 0..nn {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut inc = vec![0usize; 8 * ne];
-        for (e, conn) in mesh.elements.iter().enumerate() {
-            for (a, &n) in conn.iter().enumerate() {
-                inc[fill[n]] = 8 * e + a;
-                fill[n] += 1;
-            }
         }
         // constraints: supports, then motions (later entries win)
         let mut drive: Vec<[Option<Drive>; 3]> = vec![[None; 3]; nn];
@@ -207,8 +186,6 @@ impl Structure {
             f_ext: vec![Vec3::ZERO; nn],
             elem_f: vec![[Vec3::ZERO; 8]; ne],
             stress: vec![Sym3::ZERO; ne],
-            inc_off: count,
-            inc,
             free,
             cons,
             motions: motions.to_vec(),
@@ -493,7 +470,7 @@ impl Structure {
             return;
         }
         self.stress_dirty = true;
-        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements, inc_off: &self.inc_off, inc: &self.inc };
+        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements };
         k.apply(&self.u, &mut self.elem_f, &mut self.f_int);
     }
 
@@ -501,7 +478,7 @@ impl Structure {
     /// M^{-½} K M^{-½}; `None` if it has not converged to 1e-4 in 300 iterations.
     fn global_max_frequency(&self) -> Option<f64> {
         let n = self.mass.len();
-        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements, inc_off: &self.inc_off, inc: &self.inc };
+        let k = KOp { kmat: &self.kmat, kidx: &self.kidx, conn: &self.mesh.elements };
         let mut y: Vec<Vec3> = (0..n)
             .map(|i| Vec3::new(((i * 7919) % 101) as f64 - 50.0, ((i * 104_729) % 103) as f64 - 51.0, ((i * 31) % 97) as f64 - 48.0))
             .collect();
@@ -583,13 +560,11 @@ impl Structure {
 }
 
 /// The assembled stiffness operator f = −K u: per-element products into per-element slots
-/// (parallel), then a gather per node in fixed incidence order (deterministic).
+/// (parallel), then a serial scatter in element order (deterministic).
 struct KOp<'a> {
     kmat: &'a [f64],
     kidx: &'a [u32],
     conn: &'a [[usize; 8]],
-    inc_off: &'a [usize],
-    inc: &'a [usize],
 }
 
 impl KOp<'_> {
@@ -614,15 +589,14 @@ impl KOp<'_> {
                 *fa = Vec3::new(-acc[3 * a], -acc[3 * a + 1], -acc[3 * a + 2]);
             }
         });
-        let (off, inc) = (self.inc_off, self.inc);
-        let ef = &*elem_f;
-        f.par_iter_mut().with_min_len(256).enumerate().for_each(|(n, fn_)| {
-            let mut s = Vec3::ZERO;
-            for &k in &inc[off[n]..off[n + 1]] {
-                s += ef[k / 8][k % 8];
+        // serial scatter in element order: contiguous reads of the element slots, writes into
+        // a node array that stays in cache (faster than a per-node gather of scattered slots)
+        f.iter_mut().for_each(|v| *v = Vec3::ZERO);
+        for (fe, c) in elem_f.iter().zip(self.conn) {
+            for a in 0..8 {
+                f[c[a]] += fe[a];
             }
-            *fn_ = s;
-        });
+        }
     }
 }
 
