@@ -23,9 +23,21 @@
 //! **Sub-cycling.** [`Structure::advance`] splits one outer (SPH) step into
 //! n = ⌈Δt_outer / (safety Δt_crit)⌉ equal sub-steps with the external (contact) forces held.
 //!
+//! **Internal force.** Linear small strain, so f_int = −K u with the element matrices K_e
+//! built once from the 2×2×2 Gauss integral (`hex8`) and shared by congruent elements.
+//!
+//! **Rigid mode.** Every node carries the motions' dofs (all others fixed): the body
+//! translates exactly with the curves; no element work, one step per outer step.
+//!
 //! **Determinism.** Element forces are computed in parallel into per-element slots and
 //! summed into the nodes serially in element order: results do not depend on the thread
 //! count.
+//!
+//! ## References
+//! * Belytschko, Liu, Moran & Elkhodary (2014), §6.2 (central difference), §6.3 (stability,
+//!   element eigenvalue inequality).
+//! * Hughes (2000) *The Finite Element Method*, §9.1–9.3.
+//! * LS-DYNA Theory Manual: time-step control for solid elements (V/A_max, TSSFAC = 0.9).
 
 use super::hex8::{gauss_points, shape, Hex8Geometry};
 use super::mesh::Mesh;
@@ -197,7 +209,7 @@ impl Structure {
             time: 0.0,
             substeps: 0,
         };
-        s.dt_crit = s.compute_critical_step();
+        s.dt_crit = if rigid { f64::INFINITY } else { s.compute_critical_step() };
         s.apply_constraint_velocities();
         Ok(s)
     }
