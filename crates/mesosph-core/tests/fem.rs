@@ -746,3 +746,20 @@ fn structure_is_thread_count_deterministic() {
     assert!(a.0 == b.0 && a.1 == b.1);
     assert!(a.0.iter().any(|u| u[2] != 0.0));
 }
+
+/// The `StructureContact` bundle gives the same forces as the pure layer.
+#[test]
+fn structure_contact_bundle_matches_pure_layer() {
+    use mesosph_core::contact::face::StructureContact;
+    let cfg = StructureConfig::trapdoor(0.03, 0.0, 0.0, false);
+    let pts: Vec<Vec3> = (0..50).map(|i| Vec3::new(-0.07 + 0.0029 * i as f64, 0.003 * i as f64, -1e-5 * (i % 4) as f64)).collect();
+    let mut c = Coupled::new(&cfg, FaceContactParams::new(0.3), pts.clone(), Vec3::ZERO);
+    c.contact(DT_SPH);
+    let mut b = StructureContact::new(FaceContactParams::new(0.3), &c.s, cfg.master_faces(&c.s), pts.len());
+    let slaves = SlavePoints { x: &c.x, v: &c.v, mass: &c.m, stiffness: &c.k };
+    b.compute(&c.s, &slaves, DT_SPH);
+    assert_eq!(b.point_forces(), &c.fc.point_force[..]);
+    assert_eq!(b.node_forces(), &c.fc.node_force[..]);
+    assert!(b.total_normal_force() > 0.0);
+    assert_eq!(b.total_normal_force(), c.fc.face_normal_force.iter().sum::<f64>());
+}

@@ -555,3 +555,49 @@ impl FaceContact {
         self.hist = out_hist;
     }
 }
+
+/// Convenience bundle for one structure: its master faces, their penalty stiffnesses and the
+/// contact buffers. The [`Structure`] itself stays with its owner (the World).
+#[derive(Clone, Debug)]
+pub struct StructureContact {
+    pub params: FaceContactParams,
+    pub faces: Vec<Face>,
+    pub face_nodes: Vec<[usize; 4]>,
+    /// k_master = k1 K s²/V per face (set-up geometry).
+    pub stiffness: Vec<f64>,
+    pub contact: FaceContact,
+}
+
+impl StructureContact {
+    /// `faces`: the master faces (e.g. `StructureConfig::master_faces`).
+    pub fn new(params: FaceContactParams, structure: &Structure, faces: Vec<Face>, n_points: usize) -> Self {
+        let stiffness = master_stiffness(params.k1, structure, &faces);
+        let face_nodes = face_nodes(&faces);
+        let contact = FaceContact::new(n_points, structure.positions().len(), faces.len());
+        StructureContact { params, faces, face_nodes, stiffness, contact }
+    }
+    fn master<'a>(&'a self, s: &'a Structure) -> MasterFaces<'a> {
+        MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: s.positions(), v: s.velocities() }
+    }
+    /// Evaluate the contact against the structure's current positions and velocities.
+    pub fn compute(&mut self, structure: &Structure, slaves: &SlavePoints, dt: f64) {
+        let m = MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: structure.positions(), v: structure.velocities() };
+        self.contact.compute(&self.params, slaves, &m, dt);
+    }
+    /// Forces on the slave points (add to the particle forces).
+    pub fn point_forces(&self) -> &[Vec3] {
+        &self.contact.point_force
+    }
+    /// Forces on the structure's nodes (pass to [`Structure::advance`]).
+    pub fn node_forces(&self) -> &[Vec3] {
+        &self.contact.node_force
+    }
+    /// Sum of the face normal forces (the door force), N.
+    pub fn total_normal_force(&self) -> f64 {
+        self.contact.face_normal_force.iter().sum()
+    }
+    /// Contact pressure per master face (Pa).
+    pub fn face_pressure(&self, structure: &Structure, out: &mut [f64]) {
+        self.contact.face_pressure(&self.master(structure), out);
+    }
+}
