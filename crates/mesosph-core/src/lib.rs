@@ -10,5 +10,17 @@
 
 pub mod math;
 pub mod material;
-pub mod fem;
+pub mod config;
 pub mod contact;
+pub mod diagnostics;
+pub mod fem;
+pub mod io;
+pub mod kernels;
+pub mod neighbors;
+pub mod particles;
+pub mod sph;
+pub mod stepper;
+pub mod world;
+
+pub use config::WorldConfig;
+pub use world::{ParticleInit, World};

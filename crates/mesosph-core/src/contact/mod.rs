@@ -1,4 +1,8 @@
-//! Penalty contact (`sph-fem.md` §B). `face`: SPH particles against bilinear FE faces.
-//! (On merge: the lead's wall contact lives next to it; keep `pub mod face;`.)
+//! Penalty contact: the normal/Coulomb law shared by rigid walls and FE faces (`sph-fem.md` §B3).
+//! `walls`: particles against analytic planes; `face`: particles against bilinear FE faces.
 
 pub mod face;
+pub mod law;
+pub mod walls;
+
+pub use law::PenaltyLaw;
