@@ -441,6 +441,15 @@ fn resting_point_penetration_is_mg_over_k() {
     let ferr = (c.fc.total_master_force()[2] + M_P * G).abs() / (M_P * G);
     println!("resting point: penetration {:.6e} m vs m g/k = {target:.6e} m, error {err:.2e}; master force error {ferr:.2e}", c.fc.penetration[0]);
     assert!(err < 1e-6 && ferr < 1e-6);
+    // with the offset δ₀ = Δx/2 (the walls' default) the point rests at z = δ₀ − m g/k
+    let p = FaceContactParams { damping_ratio: 0.3, offset: 0.005, ..FaceContactParams::new(0.3) };
+    let mut c = Coupled::new(&small_plate(true), p, vec![Vec3::new(0.0123, -0.0071, 0.005)], Vec3::new(0.0, 0.0, -G));
+    for _ in 0..(0.05 / DT_SPH) as usize {
+        c.step(DT_SPH);
+    }
+    let zerr = (c.x[0][2] - (0.005 - target)).abs() / target;
+    println!("resting point with offset 5 mm: z error / (m g/k) = {zerr:.2e}");
+    assert!(zerr < 1e-6);
 }
 
 /// 25 points resting on a 60 × 60 mm plate: door force (Σ face normal forces) = weight, and the

@@ -10,11 +10,13 @@
 //! 1. broad phase: faces binned into a uniform grid (cell ≥ largest inflated face box, so a
 //!    face touches ≤ 8 cells); a point visits the faces of its own cell only;
 //! 2. closest-point projection x(ξ*,η*) on the bilinear quad by Newton on (ξ, η);
-//!    g = (x − x(ξ*,η*))·n − δ₀; contact if g < 0, g > −`max_depth` and (ξ*,η*) ∈ [−1−tol, 1+tol]²;
+//!    g = (x − x(ξ*,η*))·n − δ₀; contact if g < 0, g + δ₀ > −`max_depth` and
+//!    (ξ*,η*) ∈ [−1−tol, 1+tol]²;
 //!    over several candidates (edges, corners) the smallest |g| wins (ties: lowest face index);
 //! 3. normal: f_N = (−k g − c_n v_n)₊ n with k = min(k_master, k_slave), c_n = 2ζ√(k m);
 //! 4. tangential: f_t^trial = R(f_t^old) − k_t v_t Δt, capped at μ f_N (elastic stick);
-//!    R rotates the stored force into the current tangent plane keeping its magnitude;
+//!    R rotates the stored force into the current tangent plane keeping its magnitude
+//!    (steps 3–4 are the shared [`PenaltyLaw`] that the rigid walls use too);
 //! 5. the point receives f = f_N n + f_t, face node k receives −N_k(ξ*,η*) f.
 //!
 //! Stiffnesses (B1, B3 step 6): k_master = k1 K_FE s²/V_FE per face ([`master_stiffness`]),
@@ -36,6 +38,8 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord, clippy::too_many_arguments)]
 
 use crate::fem::hex8::{quad_shape, quad_tangents};
+use super::law::PenaltyLaw;
+use crate::config::ContactConfig;
 use crate::fem::{Face, Structure};
 use crate::math::Vec3;
 use rayon::prelude::*;
@@ -75,7 +79,8 @@ pub struct FaceContactParams {
     /// k_t / k_n, default 1.
     #[serde(default = "d_one")]
     pub kt_ratio: f64,
-    /// Only penetrations up to this depth count (rejects the far side of a thin plate), m.
+    /// Largest distance of a point behind the face itself (g + δ₀ > −max_depth) that still
+    /// counts as contact (rejects the far side of a thin plate), m.
     #[serde(default = "d_depth")]
     pub max_depth: f64,
     /// Tolerance on the face parameters (ξ, η) ∈ [−1−tol, 1+tol]².
@@ -86,6 +91,19 @@ pub struct FaceContactParams {
 impl FaceContactParams {
     pub fn new(mu: f64) -> Self {
         FaceContactParams { k1: d_k1(), mu, damping_ratio: d_zeta(), offset: 0.0, kt_ratio: 1.0, max_depth: d_depth(), edge_tol: d_tol() }
+    }
+    /// From the run's shared contact section (k1, k_t/k_n, ζ, δ₀/Δx), with μ, the particle
+    /// spacing Δx and the depth limit given here.
+    pub fn from_contact_config(c: &ContactConfig, mu: f64, dx: f64, max_depth: f64) -> Self {
+        FaceContactParams {
+            k1: c.k1,
+            mu,
+            damping_ratio: c.damping_ratio,
+            offset: c.offset_over_dx * dx,
+            kt_ratio: c.tangential_ratio,
+            max_depth,
+            edge_tol: d_tol(),
+        }
     }
     /// Key-path validation, e.g. `contact.face.mu: -0.1 must be >= 0`.
     pub fn validate(&self, path: &str) -> Result<(), String> {
@@ -137,41 +155,6 @@ pub fn master_stiffness(k1: f64, structure: &Structure, faces: &[Face]) -> Vec<f
 /// The node quadruples of a face list (the form [`MasterFaces`] takes).
 pub fn face_nodes(faces: &[Face]) -> Vec<[usize; 4]> {
     faces.iter().map(|f| f.nodes).collect()
-}
-
-/// Result of the contact law for one pair.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LawOutput {
-    /// Total force on the slave (normal + tangential).
-    pub force: Vec3,
-    /// Normal force magnitude (≥ 0).
-    pub normal: f64,
-    /// New tangential history (the tangential force).
-    pub tangential: Vec3,
-}
-
-/// The penalty law of §B3 steps 3–4 for one contact (also usable for rigid planes):
-/// gap `g` < 0, unit normal `n` (pointing towards the slave), relative velocity
-/// `v_rel` = v_slave − v_master, previous tangential force `ft_old`.
-#[inline]
-pub fn penalty_law(p: &FaceContactParams, k: f64, m: f64, g: f64, n: Vec3, v_rel: Vec3, ft_old: Vec3, dt: f64) -> LawOutput {
-    let vn = v_rel.dot(n);
-    let c = 2.0 * p.damping_ratio * (k * m).sqrt();
-    let fn_mag = (-k * g - c * vn).max(0.0);
-    // rotate the old tangential force into the current tangent plane, keeping its magnitude
-    let mut ft = ft_old - n * ft_old.dot(n);
-    let l = ft.norm();
-    if l > 0.0 {
-        ft = ft * (ft_old.norm() / l);
-    }
-    let vt = v_rel - n * vn;
-    ft -= vt * (p.kt_ratio * k * dt);
-    let cap = p.mu * fn_mag;
-    let lt = ft.norm();
-    if lt > cap {
-        ft = if lt > 0.0 { ft * (cap / lt) } else { Vec3::ZERO };
-    }
-    LawOutput { force: n * fn_mag + ft, normal: fn_mag, tangential: ft }
 }
 
 /// Closest point on a bilinear quad: Newton on (s, t). Returns (s, t) unclamped.
@@ -510,7 +493,8 @@ impl FaceContact {
                     let (xs, xt) = quad_tangents(&q, ss, tt);
                     let n = xs.cross(xt).normalized();
                     let g = (x - xf).dot(n) - p.offset;
-                    if g < 0.0 && g > -p.max_depth && best.is_none_or(|b| g.abs() < b.0) {
+                    // depth limit on the distance behind the face itself (g + δ₀)
+                    if g < 0.0 && g + p.offset > -p.max_depth && best.is_none_or(|b| g.abs() < b.0) {
                         best = Some((g.abs(), fi, ss, tt));
                     }
                 }
@@ -523,11 +507,11 @@ impl FaceContact {
                 let n = xs.cross(xt).normalized();
                 let vf = m.v[nd[0]] * nw[0] + m.v[nd[1]] * nw[1] + m.v[nd[2]] * nw[2] + m.v[nd[3]] * nw[3];
                 let k = m.stiffness[fu].min(s.stiffness[i]);
-                let law = penalty_law(p, k, s.mass[i], -ag, n, s.v[i] - vf, *h, dt);
-                *f = law.force;
+                let law = PenaltyLaw { k_n: k, k_t: p.kt_ratio * k, damping_ratio: p.damping_ratio, friction: p.mu };
+                let force = law.force(-ag, n, s.v[i] - vf, s.mass[i], dt, h);
+                *f = force;
                 *pen = ag;
-                *pair = PointContact { face: fi, weights: nw, normal: law.normal };
-                *h = law.tangential;
+                *pair = PointContact { face: fi, weights: nw, normal: (force - *h).dot(n) };
                 *fo = fi;
             });
         // ordered reduction onto the master
