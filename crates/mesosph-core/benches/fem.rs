@@ -56,9 +56,40 @@ fn fem(c: &mut Criterion) {
     c.bench_function(&format!("face contact: {np} points, none near the faces"), |b| b.iter(|| fc.compute(&p, &slaves_far, &master, DT_SPH)));
 }
 
+/// The SPH step of the same 27 300-particle soil block (elastic, gravity, no walls), for the
+/// cost share of FE + contact (issue 2, item 4: under 15 %).
+fn sph_reference(c: &mut Criterion) {
+    use mesosph_core::config::{MaterialConfig, SphConfig, WorldConfig};
+    use mesosph_core::{ParticleInit, World};
+    let dx = 0.01;
+    let mut x = Vec::new();
+    for k in 0..13 {
+        for j in 0..30 {
+            for i in 0..70 {
+                x.push(Vec3::new(-0.35 + dx * (i as f64 + 0.5), dx * (j as f64 + 0.5), dx * (k as f64 + 0.5)));
+            }
+        }
+    }
+    let (e, nu, rho): (f64, f64, f64) = (20e6, 0.3, 1600.0);
+    let cfg = WorldConfig {
+        sph: SphConfig { dx, fixed_dt: Some(DT_SPH), ..Default::default() },
+        material: MaterialConfig::Elastic { density: rho, young: e, poisson: nu },
+        gravity: [0.0, 0.0, -9.81],
+        contact: Default::default(),
+        walls: vec![],
+        limits: Default::default(),
+    };
+    let nn = x.len();
+    let mut w = World::new(cfg, ParticleInit { x, volume: vec![dx * dx * dx; nn], stress: vec![], velocity: vec![] }).unwrap();
+    let mut g = c.benchmark_group("sph_reference");
+    g.sample_size(10);
+    g.bench_function(format!("sph step, {nn} particles (elastic block, no walls)"), |b| b.iter(|| w.step().unwrap()));
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(3));
-    targets = fem
+    targets = fem, sph_reference
 }
 criterion_main!(benches);
