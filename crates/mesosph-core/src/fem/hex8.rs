@@ -71,7 +71,7 @@ pub fn gauss_points() -> [[f64; 3]; 8] {
 /// Reference-configuration data of one element: ∇N_a at each Gauss point and w·det J.
 #[derive(Clone, Debug)]
 pub struct Hex8Geometry {
-    /// grad[gp][a] = ∂N_a/∂X at Gauss point gp.
+    /// `grad[gp][a]` = ∂N_a/∂X at Gauss point gp.
     pub grad: [[Vec3; 8]; 8],
     /// w_gp · det J_gp (weights are 1 for 2×2×2 Gauss).
     pub wdet: [f64; 8],
