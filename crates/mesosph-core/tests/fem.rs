@@ -772,3 +772,38 @@ fn structure_contact_bundle_matches_pure_layer() {
     assert!(b.total_normal_force() > 0.0);
     assert_eq!(b.total_normal_force(), c.fc.face_normal_force.iter().sum::<f64>());
 }
+
+/// Element stresses: a 60 × 60 × 20 mm steel plate on rollers (bottom z, x- face x, y- face y)
+/// under a uniform top pressure p applied as consistent nodal forces p·A/4 per face node
+/// (what the contact delivers): every element carries σ = −p e_z ⊗ e_z (uniaxial stress).
+#[test]
+fn uniform_pressure_gives_uniaxial_element_stress() {
+    let mut cfg = small_plate(false);
+    cfg.supports = vec![support("bottom", &[Dof::Z]), support("xmin", &[Dof::X]), support("ymin", &[Dof::Y])];
+    let mut s = cfg.build("structure").unwrap();
+    let p = 9.42e3; // γH at H = 0.6 m (`sph-fem.md` §B4)
+    let mut f = vec![Vec3::ZERO; s.positions().len()];
+    for face in s.mesh.face_set("top").unwrap().to_vec() {
+        let a = face.area(s.positions());
+        for &n in &face.nodes {
+            f[n] += Vec3::new(0.0, 0.0, -p * a / 4.0);
+        }
+    }
+    let w1 = std::f64::consts::PI * s.dilatational_speed() / (4.0 * 0.02);
+    s.set_damping(2.0 * w1);
+    s.set_external_forces(&f);
+    // the damped step is smaller (α Δt ≈ 0.7 here: regression test for the damped stable step)
+    let dt = s.stable_step();
+    assert!(dt < 0.9 * 0.85 * s.critical_step());
+    for _ in 0..4000 {
+        s.step(dt);
+    }
+    s.check_finite().unwrap();
+    let exact = Sym3([0.0, 0.0, -p, 0.0, 0.0, 0.0]);
+    let err = s.stresses().iter().map(|t| (*t - exact).norm()).fold(f64::NAN, |a: f64, b| if a.is_nan() || b > a || b.is_nan() { b } else { a }) / p;
+    // top settlement p t / E (rollers: uniaxial stress)
+    let top = s.mesh.node_set("top").unwrap()[0];
+    let uz_err = (s.displacements()[top][2] + p * 0.02 / 210e9).abs() / (p * 0.02 / 210e9);
+    println!("uniform pressure: max |σ_e − σ_exact| / p = {err:.2e}, top settlement error {uz_err:.2e}");
+    assert!(err < 1e-6 && uz_err < 1e-6);
+}

@@ -20,6 +20,10 @@
 //! value is 0.97 L/c_d. The step used is `safety × Δt_crit`, safety = 0.9 by default
 //! (LS-DYNA's TSSFAC default).
 //!
+//! **Damping and the step.** With mass-proportional damping α the update is stable for
+//! ω²Δt² ≤ 4 − 2αΔt, i.e. Δt ≤ Δt_crit(√(1+ξ²) − ξ) with ξ = αΔt_crit/4 (Belytschko et al.
+//! 2014, §6.3); [`Structure::stable_step`] includes this factor.
+//!
 //! **Sub-cycling.** [`Structure::advance`] splits one outer (SPH) step into
 //! n = ⌈Δt_outer / (safety Δt_crit)⌉ equal sub-steps with the external (contact) forces held.
 //!
@@ -241,13 +245,15 @@ impl Structure {
     pub fn critical_step(&self) -> f64 {
         self.dt_crit
     }
-    /// The sub-step bound safety × Δt_crit (∞ for a rigid body).
+    /// The sub-step bound safety × Δt_crit × (√(1+ξ²) − ξ), ξ = α Δt_crit / 4 the damping
+    /// ratio of the highest mode under mass-proportional damping α (the explicit damping term
+    /// shrinks the stable step: ω²Δt² ≤ 4 − 2αΔt); ∞ for a rigid body.
     pub fn stable_step(&self) -> f64 {
         if self.rigid {
-            f64::INFINITY
-        } else {
-            self.safety * self.dt_crit
+            return f64::INFINITY;
         }
+        let xi = 0.25 * self.damping * self.dt_crit;
+        self.safety * self.dt_crit * ((1.0 + xi * xi).sqrt() - xi)
     }
     /// Number of distinct element stiffness matrices stored (1 for a structured box).
     pub fn distinct_element_shapes(&self) -> usize {
