@@ -47,18 +47,52 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _is_element_case(path) -> bool:
+    import tomllib
+
+    try:
+        return "test" in tomllib.loads(Path(path).read_text())
+    except Exception:
+        return False
+
+
+def cmd_element_test(args) -> int:
+    from .elementtest import element_test
+
+    c = element_test(args.case, Path(args.out))
+    print(f"element test: {len(c['eps_axial'])} rows -> {Path(args.out) / 'curve.csv'}, {Path(args.out) / 'curve.png'}")
+    return 0
+
+
 def cmd_validate(args) -> int:
     import tomli_w
 
+    if args.case and _is_element_case(args.case):
+        from .elementtest import load_element_case
+
+        print(tomli_w.dumps(load_element_case(args.case).model_dump(mode="json", exclude_none=True)), end="")
+        return 0
     case = _case(args)
     print(tomli_w.dumps(case_to_dict(case)), end="")
     return 0
 
 
 def cmd_bench(args) -> int:
-    from .bench import bench_block, run_peer
+    from .bench import bench_block, bench_trapdoor, run_peer
 
     results = {}
+    if args.what == "trapdoor":
+        for t in args.threads:
+            r = bench_trapdoor(t)
+            results[t] = r
+            fu = f", {r['frame_updates_per_s']:.3g} frame-updates/s" if r["frame_updates_per_s"] else ""
+            print(f"mesosph trapdoor {r['case']} N={r['n_particles']} threads={r['threads']}: {r['particle_steps_per_s']:.4g} "
+                  f"particle-steps/s{fu}; dt = {r['dt']:.3g} s, {r['projected_steps']:.3g} steps, projected whole run "
+                  f"{r['projected_wall_time_h']:.2f} h")
+            print("  stage costs (s): " + ", ".join(f"{k} {v:.3f}" for k, v in r["timers_s"].items()))
+        if args.out:
+            Path(args.out).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2))
+        return 0
     for t in args.threads:
         r = bench_block(t, n=args.n)
         results[t] = r
@@ -119,7 +153,7 @@ def main(argv=None) -> int:
     v.add_argument("--preset")
     v.set_defaults(func=cmd_validate)
     b = sub.add_parser("bench", help="particle-steps/s on the standard elastic block")
-    b.add_argument("what", nargs="?", default="block", choices=["block"])
+    b.add_argument("what", nargs="?", default="block", choices=["block", "trapdoor"])
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     b.add_argument("--n", type=int, default=37, help="particles per block edge")
     b.add_argument("--peer", help="path of ../shared/peer/run.sh to measure PySPH in the same run")
@@ -130,6 +164,10 @@ def main(argv=None) -> int:
     vc.add_argument("--out", default="runs/validation")
     vc.add_argument("--threads", type=int)
     vc.set_defaults(func=cmd_validate_case)
+    et = sub.add_parser("element-test", help="isotropic / triaxial / oedometer test of a material")
+    et.add_argument("case", help="CASE.toml with [material] and [test]")
+    et.add_argument("--out", required=True)
+    et.set_defaults(func=cmd_element_test)
     rp = sub.add_parser("report", help="figures, numbers and report.html of a trapdoor run folder")
     rp.add_argument("run_dir")
     rp.add_argument("--measured", help="CSV of measured Delta,rho to overlay on the GRC")

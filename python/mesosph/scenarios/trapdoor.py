@@ -30,13 +30,19 @@ STAGE_I, STAGE_II = "equilibrium", "loading"
 
 
 def geometry(case: Case) -> dict:
+    """Lattice dimensions. The door spans a whole number of particle columns and its edges fall
+    between columns (nx − n_B even), so no column straddles an edge: otherwise the edge columns
+    would be counted on the door and ρ0 would come out as (n_B + 1)/n_B."""
     sc = case.scenario
     s = case.sph.dx
-    L, B = sc.box_length, sc.door_width
+    n_b = max(1, round(sc.door_width / s))
+    nx = round(sc.box_length / s)
+    if (nx - n_b) % 2:
+        nx += 1
     W = sc.slab_layers * s if sc.slab_layers else sc.box_width
-    H = sc.h_over_b * B
-    nx, ny, nz = round(L / s), round(W / s), max(1, round(H / s))
-    return {"B": B, "H": nx and nz * s, "box_length": nx * s, "box_width": ny * s, "nx": nx, "ny": ny, "nz": nz,
+    ny = max(1, round(W / s))
+    nz = max(1, round(sc.h_over_b * sc.door_width / s))
+    return {"B": n_b * s, "H": nz * s, "box_length": nx * s, "box_width": ny * s, "nx": nx, "ny": ny, "nz": nz,
             "x_door": 0.5 * nx * s, "slab": bool(sc.slab_layers)}
 
 
@@ -112,9 +118,33 @@ def build(case: Case) -> Built:
     b.on_stage_start = on_stage_start
     b.tables = [("grc.csv", ["time", "delta_mm", "Delta", "rho", "door_force_N", "door_pressure_Pa", "base_left_N",
                              "base_right_N", "kinetic_energy", "potential_energy"], grc_row)]
-    b.snapshot_extra = lambda sim: {"delta_mm": -1000.0 * sim.wall_displacement("door")[2],
-                                    "Delta": -sim.wall_displacement("door")[2] / B, **_bottom_faces(sim, s, L, W, xc, B)}
+    meso_ids = meso_particles(x, xc, B, H) if case.material.type == "h3d" else None
+
+    def snapshot_extra(sim) -> dict:
+        d = {"delta_mm": -1000.0 * sim.wall_displacement("door")[2], "Delta": -sim.wall_displacement("door")[2] / B,
+             **_bottom_faces(sim, s, L, W, xc, B)}
+        if meso_ids is not None:
+            phi, sn, st = sim.meso_stress(list(meso_ids))
+            d.update({"meso_particles": np.asarray(meso_ids), "meso_phi": np.asarray(phi),
+                      "meso_sn": np.asarray(sn), "meso_st": np.asarray(st)})
+        return d
+
+    b.snapshot_extra = snapshot_extra
     return b
+
+
+#: the six tracked points of the seed's Fig. 20 style, as (x − x_door)/B and z/H
+MESO_POINTS = {"A": (0.0, 0.8), "B": (0.5, 0.3), "C": (1.5, 0.3), "D": (0.0, 0.3), "E": (0.5, 0.8), "F": (1.5, 0.8)}
+
+
+def meso_particles(x: np.ndarray, xc: float, B: float, H: float) -> list[int]:
+    """Particles nearest to the six tracked points (mid-plane in y), for the meso-scale output."""
+    ym = 0.5 * (x[:, 1].min() + x[:, 1].max())
+    ids = []
+    for dxb, zh in MESO_POINTS.values():
+        target = np.array([xc + dxb * B, ym, zh * H])
+        ids.append(int(np.argmin(np.sum((x - target) ** 2, axis=1))))
+    return ids
 
 
 def _phi(case: Case) -> float:

@@ -1,0 +1,299 @@
+//! The per-point frame loop (`3dh-model.md` §12, H3D_UPDATE): localisation (Eq. 13),
+//! hexagon steps, Love–Weber sums and the averaged stress (Eq. 15, §7.3), over the
+//! struct-of-arrays state of one point.
+//!
+//! Frames are processed in chunks of [`CH`]: the chunk's old values are copied into local
+//! arrays (from the old buffer, or from the new one when sub-stepping in place), the
+//! vectorised loop writes the new buffer directly. Per-lane accumulators (one per frame slot
+//! of a chunk) are summed in a fixed order at the end, so the result is independent of threads
+//! and of the SIMD width. The same inlined code is compiled for the baseline target and with
+//! AVX2 + FMA enabled (selected at run time). Fused multiply–adds are written explicitly
+//! (`mul_add`, correctly rounded everywhere: a hardware instruction with FMA, the libm `fma`
+//! otherwise), IEEE operations are lane-wise and the compiler contracts nothing else, so the
+//! variants give bit-identical results (the baseline is slow, it serves only CPUs without
+//! AVX2/FMA).
+
+use super::hexagon::{hex_correct, hex_predict, Hex, HexConsts};
+use super::layout::{decode_c, encode_c, HEX_B, HEX_FIELDS};
+use super::model::H3d;
+use super::params::Storage;
+use crate::math::Sym3;
+
+/// Frames per chunk.
+pub const CH: usize = 32;
+
+/// Result of one point update: S = Σ_k w_k (…) (unnormalised, compression positive) and the
+/// quadrature-weighted fractions of hexagons that slid, are open, are collapsed.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PointSums {
+    pub s: [f64; 6],
+    pub slide: f64,
+    pub open: f64,
+    pub col: f64,
+}
+
+struct Acc {
+    s: [[f64; CH]; 6],
+    slide: [f64; CH],
+    open: [f64; CH],
+    col: [f64; CH],
+}
+
+impl Acc {
+    fn new() -> Acc {
+        Acc { s: [[0.0; CH]; 6], slide: [0.0; CH], open: [0.0; CH], col: [0.0; CH] }
+    }
+    fn finish(&self, scale: f64, fscale: f64) -> PointSums {
+        let sum = |v: &[f64; CH]| v.iter().fold(0.0, |a, b| a + b);
+        let mut r = PointSums::default();
+        for q in 0..6 {
+            r.s[q] = sum(&self.s[q]) * scale;
+        }
+        r.slide = sum(&self.slide) * fscale;
+        r.open = sum(&self.open) * fscale;
+        r.col = sum(&self.col) * fscale;
+        r
+    }
+}
+
+/// Where the old values come from.
+#[derive(Clone, Copy)]
+pub enum Src<'a> {
+    /// A separate old buffer (double buffering).
+    Other(&'a [f64]),
+    /// The new buffer itself (sub-steps).
+    InPlace,
+}
+
+/// One hexagon pass over one chunk: old values `inp` (d, e, c, s, t, col), lengths, local
+/// strains; writes the new values into `out` and the weighted Love–Weber sums.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn hex_pass(
+    hc: &HexConsts,
+    len: usize,
+    inp: [&[f64]; HEX_FIELDS],
+    l1: &[f64],
+    lq: &[f64],
+    enn: &[f64; CH],
+    eqq: &[f64; CH],
+    w: &[f64],
+    out: &mut [&mut [f64]],
+    snn: &mut [f64; CH],
+    sqq: &mut [f64; CH],
+    acc: &mut Acc,
+) {
+    let [od, oe, oc, ot] = out else { unreachable!() };
+    let (od, oe, oc, ot) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut ot[..len]);
+    let w = &w[..len];
+    let inp: [&[f64]; HEX_FIELDS] = std::array::from_fn(|f| &inp[f][..len]);
+    let hex = |j: usize| {
+        let (c, s, col) = decode_c(inp[2][j]);
+        Hex { d: inp[0][j], e: inp[1][j], c, s, t: inp[3][j], col }
+    };
+    let (l1, lq) = (&l1[..len], &lq[..len]);
+    // Two loops (predictor, corrector): two short dependency chains instead of one long one.
+    let mut code = [0.0; CH];
+    for j in 0..len {
+        code[j] = hex_predict(hc, hex(j), l1[j] * enn[j], lq[j] * eqq[j]);
+    }
+    for j in 0..len {
+        let h = hex(j);
+        let (hn, o) = hex_correct(hc, h, l1[j] * enn[j], lq[j] * eqq[j], code[j]);
+        od[j] = hn.d;
+        oe[j] = hn.e;
+        oc[j] = encode_c(hn.c, hn.col);
+        ot[j] = hn.t;
+        snn[j] = w[j].mul_add(o.snn, snn[j]);
+        sqq[j] = w[j] * o.stt;
+        acc.slide[j] = w[j].mul_add(o.slide, acc.slide[j]);
+        acc.open[j] = w[j].mul_add(o.open, acc.open[j]);
+        acc.col[j] = w[j].mul_add(o.col, acc.col[j]);
+    }
+}
+
+#[inline(always)]
+fn localise(tab: &[Vec<f64>; 6], de: &[f64; 6], k0: usize, len: usize, out: &mut [f64; CH]) {
+    let t: [&[f64]; 6] = std::array::from_fn(|q| &tab[q][k0..k0 + len]);
+    for j in 0..len {
+        let mut a = t[0][j] * de[0];
+        for q in 1..6 {
+            a = t[q][j].mul_add(de[q], a);
+        }
+        out[j] = a;
+    }
+}
+
+#[inline(always)]
+fn accumulate(tab: &[Vec<f64>; 6], k0: usize, len: usize, sv: &[f64; CH], acc: &mut Acc) {
+    for q in 0..6 {
+        let t = &tab[q][k0..k0 + len];
+        let a = &mut acc.s[q][..len];
+        for j in 0..len {
+            a[j] = sv[j].mul_add(t[j], a[j]);
+        }
+    }
+}
+
+/// Copy field `f` of the block starting at `base` (block length `len`) into `dst`.
+#[inline(always)]
+fn load(src: &[f64], base: usize, f: usize, len: usize, dst: &mut [f64; CH]) {
+    dst[..len].copy_from_slice(&src[base + f * len..base + (f + 1) * len]);
+}
+
+/// Prefetch the cache lines of `n` values from `p` into L1 (no-op off x86_64). The pointer
+/// is only a hint: it is formed with `wrapping_add` and never dereferenced.
+#[inline(always)]
+fn prefetch(p: *const f64, n: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let mut i = 0;
+        while i < n {
+            // SAFETY: prefetching is non-faulting and has no architectural effect.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(i) as *const i8) };
+            i += 8;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, n);
+}
+
+#[inline(always)]
+fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
+    let dirs = &m.dirs;
+    let nf = dirs.nf;
+    let full = m.layout.storage == Storage::Full;
+    let nfields = m.layout.nfields();
+    let f_l1 = m.layout.f_l1();
+    let (f_l2, f_l3) = (f_l1 + 1, f_l1 + 2);
+    // Tensor shear doubled once, so n·δε·n = Σ_q (n⊗n)_q δε̂_q (Eq. 13).
+    let e = de.0;
+    let eh = [e[0], e[1], e[2], 2.0 * e[3], 2.0 * e[4], 2.0 * e[5]];
+    let mut acc = Acc::new();
+    let mut k0 = 0;
+    while k0 < nf {
+        let len = CH.min(nf - k0);
+        let base = k0 * nfields;
+        // Prefetch the next block (old and new buffers): the kernel walks the state
+        // sequentially, but the hardware prefetcher restarts at every 4 KiB page.
+        if m.prefetch && k0 + len < nf {
+            let nb = base + nfields * len;
+            let nlen = nfields * CH.min(nf - k0 - len);
+            let s: &[f64] = match src {
+                Src::Other(s) => s,
+                Src::InPlace => buf,
+            };
+            prefetch(s[nb..].as_ptr(), nlen);
+            if let Src::Other(_) = src {
+                prefetch(buf[nb..].as_ptr(), nlen);
+            }
+        } else if m.prefetch {
+            // Last block: prefetch the first block of the *next* point, which hosts store
+            // right after this one (prefetching never faults, so an address past the end of
+            // the slice is harmless; it is formed with `wrapping_add`, never dereferenced).
+            let nlen = nfields * CH.min(nf);
+            let (ps, pb) = match src {
+                Src::Other(s) => (s.as_ptr(), buf.as_ptr()),
+                Src::InPlace => (buf.as_ptr(), buf.as_ptr()),
+            };
+            let total = m.layout.len();
+            prefetch(ps.wrapping_add(total), nlen);
+            if let Src::Other(_) = src {
+                prefetch(pb.wrapping_add(total), nlen);
+            }
+        }
+        // Old values of this chunk: slices of the old buffer, or local copies when the
+        // update is in place (sub-steps).
+        let mut copy = [[0.0; CH]; 11];
+        let blk: &[f64] = match src {
+            Src::Other(s) => &s[base..base + nfields * len],
+            Src::InPlace => {
+                for f in 0..nfields {
+                    load(buf, base, f, len, &mut copy[f]);
+                }
+                &[]
+            }
+        };
+        let field = |f: usize| -> &[f64] {
+            match src {
+                Src::Other(_) => &blk[f * len..(f + 1) * len],
+                Src::InPlace => &copy[f][..len],
+            }
+        };
+        let inp_a: [&[f64]; HEX_FIELDS] = std::array::from_fn(field);
+        let inp_b: [&[f64]; HEX_FIELDS] = std::array::from_fn(|f| if full { field(HEX_B + f) } else { &[][..] });
+        let (l1, l2) = (field(f_l1), field(f_l2));
+        let l3 = if full { field(f_l3) } else { &[][..] };
+        // Field slices of the new buffer, restricted to this chunk.
+        let mut it = buf[base..base + nfields * len].chunks_exact_mut(len);
+        let mut out: [&mut [f64]; 11] = std::array::from_fn(|_| it.next().unwrap_or(&mut [][..]));
+        let (mut enn, mut ett) = ([0.0; CH], [0.0; CH]);
+        localise(&dirs.nn, &eh, k0, len, &mut enn);
+        localise(&dirs.tt, &eh, k0, len, &mut ett);
+        let (mut snn, mut stt, mut sww) = ([0.0; CH], [0.0; CH], [0.0; CH]);
+        let w = &dirs.weight[k0..k0 + len];
+        hex_pass(&m.hc, len, inp_a, l1, l2, &enn, &ett, w, &mut out[0..HEX_FIELDS], &mut snn, &mut stt, &mut acc);
+        if full {
+            let mut eww = [0.0; CH];
+            localise(&dirs.ww, &eh, k0, len, &mut eww);
+            hex_pass(&m.hc, len, inp_b, l1, l3, &enn, &eww, w, &mut out[HEX_B..HEX_B + HEX_FIELDS], &mut snn, &mut sww, &mut acc);
+            accumulate(&dirs.ww, k0, len, &sww, &mut acc);
+            let o3 = &mut out[f_l3];
+            for j in 0..len {
+                o3[j] = l3[j].mul_add(eww[j], l3[j]);
+            }
+        }
+        accumulate(&dirs.nn, k0, len, &snn, &mut acc);
+        accumulate(&dirs.tt, k0, len, &stt, &mut acc);
+        for (f, l, ee) in [(f_l1, l1, &enn), (f_l2, l2, &ett)] {
+            let o = &mut out[f];
+            for j in 0..len {
+                o[j] = l[j].mul_add(ee[j], l[j]);
+            }
+        }
+        k0 += len;
+    }
+    // Point-level values (J0) past the frame fields.
+    if let Src::Other(s) = src {
+        let n = nfields * nf;
+        buf[n..].copy_from_slice(&s[n..]);
+    }
+    // A-only: the contribution of A is doubled (§7.3); fractions count A and B together.
+    if full {
+        acc.finish(1.0, 0.5)
+    } else {
+        acc.finish(2.0, 1.0)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn update_avx2(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
+    update_impl(m, de, src, buf)
+}
+
+/// One increment of one point: old values from `src`, new values into `buf`
+/// (`layout.len()` values each).
+pub fn update_point(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64]) -> PointSums {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if m.simd >= 1 {
+            // SAFETY: the CPU supports AVX2 and FMA (checked at construction).
+            return unsafe { update_avx2(m, de, src, buf) };
+        }
+    }
+    update_impl(m, de, src, buf)
+}
+
+/// SIMD level of this CPU: 1 = AVX2 + FMA, 0 = baseline. (An AVX-512 build of the same loop was
+/// measured 25 % slower than AVX2 on the project machine, so it is not offered.)
+pub fn detect_simd() -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return 1;
+        }
+    }
+    0
+}
