@@ -806,4 +806,7 @@ fn uniform_pressure_gives_uniaxial_element_stress() {
     let uz_err = (s.displacements()[top][2] + p * 0.02 / 210e9).abs() / (p * 0.02 / 210e9);
     println!("uniform pressure: max |σ_e − σ_exact| / p = {err:.2e}, top settlement error {uz_err:.2e}");
     assert!(err < 1e-6 && uz_err < 1e-6);
+    let mut out = vec![Sym3::ZERO; s.connectivity().len()];
+    s.stresses_into(&mut out);
+    assert_eq!(&out[..], s.stresses());
 }

@@ -315,6 +315,17 @@ impl Structure {
         }
         &self.stress
     }
+    /// The same element stresses written into `out` (one per element) from `&self`, for an
+    /// output writer that holds a shared reference.
+    pub fn stresses_into(&self, out: &mut [Sym3]) {
+        let (lambda, shear) = (self.lambda, self.shear);
+        let (u, conn) = (&self.u, &self.mesh.elements);
+        out.par_iter_mut().zip(self.geom.par_iter()).zip(conn.par_iter()).for_each(|((se, g), c)| {
+            let ue: [Vec3; 8] = std::array::from_fn(|a| u[c[a]]);
+            let mut f = [Vec3::ZERO; 8];
+            *se = if self.rigid { Sym3::ZERO } else { g.internal_force(&ue, lambda, shear, &mut f) };
+        });
+    }
     /// Reference element volumes.
     pub fn element_volume(&self, e: usize) -> f64 {
         self.geom[e].volume
