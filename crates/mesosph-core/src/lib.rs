@@ -13,6 +13,7 @@ pub mod material;
 pub mod config;
 pub mod contact;
 pub mod diagnostics;
+pub mod fem;
 pub mod io;
 pub mod kernels;
 pub mod neighbors;
