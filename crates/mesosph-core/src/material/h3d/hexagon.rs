@@ -134,7 +134,6 @@ pub fn hex_step(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> (Hex, HexOut) {
 
 /// Steps 1–2 of §5.8: elastic predictor and Mohr–Coulomb test. Returns the sliding code
 /// ξ1 ∈ {−1, +1} when contact 1 slides, 0 when it stays elastic (or is open).
-/// (Split from [`hex_correct`] so that the frame loop runs two short dependency chains.)
 #[inline(always)]
 pub fn hex_predict(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> f64 {
     let Hex { d, e, c, s, t, .. } = h;

@@ -13,7 +13,7 @@
 //! variants give bit-identical results (the baseline is slow, it serves only CPUs without
 //! AVX2/FMA).
 
-use super::hexagon::{hex_correct, hex_predict, Hex, HexConsts};
+use super::hexagon::{hex_step, Hex, HexConsts};
 use super::layout::{decode_c, encode_c, HEX_B, HEX_FIELDS};
 use super::model::H3d;
 use super::params::Storage;
@@ -92,14 +92,8 @@ fn hex_pass(
         Hex { d: inp[0][j], e: inp[1][j], c, s, t: inp[3][j], col }
     };
     let (l1, lq) = (&l1[..len], &lq[..len]);
-    // Two loops (predictor, corrector): two short dependency chains instead of one long one.
-    let mut code = [0.0; CH];
     for j in 0..len {
-        code[j] = hex_predict(hc, hex(j), l1[j] * enn[j], lq[j] * eqq[j]);
-    }
-    for j in 0..len {
-        let h = hex(j);
-        let (hn, o) = hex_correct(hc, h, l1[j] * enn[j], lq[j] * eqq[j], code[j]);
+        let (hn, o) = hex_step(hc, hex(j), l1[j] * enn[j], lq[j] * eqq[j]);
         od[j] = hn.d;
         oe[j] = hn.e;
         oc[j] = encode_c(hn.c, hn.col);
