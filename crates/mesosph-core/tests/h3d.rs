@@ -637,3 +637,20 @@ fn contact_loss_and_volume_variants() {
     let s2 = init_isotropic_analytic(&v, 1e5, &mut sa);
     assert!((-s2.mean() / 1e5 - 1.0).abs() < 1e-12);
 }
+
+/// Dropping C_i (the seed's simplification, §5.4): "negligible for small increments" — the R2
+/// curve moves by far less than the reference tolerance; with C_i kept the corrector lands on
+/// the cone exactly (see `sliding_corrector_lands_on_the_cone`).
+#[test]
+fn dropping_c_is_a_small_change() {
+    let spec = ElementTestSpec::new(TestKind::Triaxial, 1e5, 0.05, 2e-5);
+    let a = run_element_test(&H3d::new(params(30.0, 60.0, 0, [12, 6, 6])).unwrap(), &spec).unwrap();
+    let b = run_element_test(&H3d::new(H3dParams { keep_c: false, ..params(30.0, 60.0, 0, [12, 6, 6]) }).unwrap(), &spec).unwrap();
+    let (mut eq, mut ev) = (0.0f64, 0.0f64);
+    for (x, y) in a.rows.iter().zip(&b.rows) {
+        eq = eq.max((x.q_over_p - y.q_over_p).abs() / x.q_over_p);
+        ev = ev.max((x.eps_vol - y.eps_vol).abs());
+    }
+    println!("keep_c = false vs true (R2 settings, εa ≤ 5 %): q/p {eq:.2e}, εv {ev:.2e}");
+    assert!(eq > 0.0 && eq < 0.01 && ev < 3e-4);
+}
