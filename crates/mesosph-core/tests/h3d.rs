@@ -654,3 +654,21 @@ fn dropping_c_is_a_small_change() {
     println!("keep_c = false vs true (R2 settings, εa ≤ 5 %): q/p {eq:.2e}, εv {ev:.2e}");
     assert!(eq > 0.0 && eq < 0.01 && ev < 3e-4);
 }
+
+/// The AVX2 + FMA and baseline builds of the frame loop give the same bits (kernel.rs).
+#[test]
+fn simd_variants_bit_identical() {
+    let m1 = H3d::new(params(30.0, 60.0, 0, [12, 6, 6])).unwrap();
+    let m0 = m1.clone().with_simd(0);
+    assert_eq!(m0.simd_level(), 0);
+    let n = m1.state_len();
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    m1.init_isotropic(1e5, &mut a);
+    b.copy_from_slice(&a);
+    let de = Sym3([0.6e-5, 0.5e-5, -2e-5, 1e-6, -2e-6, 0.5e-6]);
+    for _ in 0..300 {
+        m1.step(&de, &mut a);
+        m0.step(&de, &mut b);
+    }
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}

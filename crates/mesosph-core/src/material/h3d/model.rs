@@ -33,8 +33,9 @@ pub struct H3d {
     pub k_hat: f64,
     pub g_hat: f64,
     /// SIMD variant of the frame loop (1 AVX2, 0 baseline); both give the same
-    /// bits. Detected at construction; [`H3d::with_simd`] lowers it (tests, benches).
-    pub simd: u8,
+    /// bits. Detected at construction; [`H3d::with_simd`] lowers it (tests, benches). Private:
+    /// raising it above what the CPU supports would be unsound.
+    pub(crate) simd: u8,
     /// Software prefetch of the next block of frames in the kernel (on by default).
     pub prefetch: bool,
 }
@@ -85,6 +86,11 @@ impl H3d {
     pub fn with_simd(mut self, level: u8) -> H3d {
         self.simd = self.simd.min(level);
         self
+    }
+
+    /// The SIMD variant in use (1 AVX2 + FMA, 0 baseline).
+    pub fn simd_level(&self) -> u8 {
+        self.simd
     }
 
     /// Values per point of the state buffer.
