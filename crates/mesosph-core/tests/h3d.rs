@@ -521,15 +521,17 @@ fn reference_curves_r1_to_r6_item8() {
             ee = ee.max((interp(&xs, &ev, r[0]) - r[2]).abs());
         }
         println!(
-            "R{}: max |Δ(q/p)|/(q/p) = {:.2e}, max |Δεv| = {:.2e} (εa ≤ 5 %); εv iso = {:.3} % (ref {}); secant: max {} iterations, {} steps unconverged",
+            "R{}: max |Δ(q/p)|/(q/p) = {:.2e}, max |Δεv| = {:.2e} (εa ≤ 5 %); εv iso = {:.3} % (ref {}); secant: max {} iterations, {} steps unconverged, max lateral error {:.1e} p0",
             i + 1,
             eq,
             ee,
             100.0 * c.iso_eps_vol,
             iso_ref[i],
             c.max_iterations,
-            c.unconverged_steps
+            c.unconverged_steps,
+            c.max_lateral_error
         );
+        assert!(c.max_lateral_error < 1e-3);
         assert!((100.0 * c.iso_eps_vol - iso_ref[i]).abs() < 1e-3);
         if eq > 0.03 || ee > 0.003 {
             failures.push(format!("R{}: q/p {eq:e}, εv {ee:e}", i + 1));

@@ -133,6 +133,8 @@ pub struct Curve {
     pub max_iterations: usize,
     /// Triaxial steps whose lateral stress missed the tolerance.
     pub unconverged_steps: usize,
+    /// Largest |(σ11 + σ22)/2 + p0| / p0 over all triaxial steps.
+    pub max_lateral_error: f64,
 }
 
 impl Curve {
@@ -274,6 +276,8 @@ pub fn run_element_test_rotated<M: Constitutive + ?Sized>(m: &M, spec: &ElementT
                 if !ok {
                     curve.unconverged_steps += 1;
                 }
+                let s = pt.trial_stress.rotate(&pt.q.transpose());
+                curve.max_lateral_error = curve.max_lateral_error.max((0.5 * (s.0[0] + s.0[1]) + spec.p0).abs() / spec.p0);
                 x_prev = de.0[0];
                 de
             }
