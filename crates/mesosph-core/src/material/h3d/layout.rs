@@ -5,11 +5,12 @@
 //! `[d1][d2][ĉ1][T1][d3][d4][ĉ2][T3][l1][l2][l3]` (the minimal storage of §12, with cos α in
 //! place of α). ĉ = cos α for a live hexagon and cos α + 4 for a collapsed (frozen) one
 //! ([`encode_c`]); sin α = √(1 − cos²α) is exact on the admissible range 45° ≤ α ≤ 90°
-//! (sin α ≥ 1/√2), which the collapse rule enforces (§6). The frames are cut into blocks of CH = 32 (the last one may be
-//! shorter); block b holds, for its `len` frames, field 0 × len, field 1 × len, …, so the
+//! (sin α ≥ 1/√2), which the collapse rule enforces (§6).
+//!
+//! The frames are cut into blocks of CH = 16 (the last one may be shorter); block b holds, for its `len` frames, field 0 × len, field 1 × len, …, so the
 //! values of one field are contiguous within a block (vectorised loop) and the kernel walks
 //! the point's state strictly sequentially (one read stream and one write stream; the plain
-//! `[field × nf]` layout was 5× slower out of cache on the project machine because its 16
+//! `[field × nf]` layout was 5× slower out of cache on the project machine because its 12–16
 //! strided streams defeated the prefetcher). After the blocks: the point value J0.
 //! N1 = kn (D − d1)⁺ and N2 = kn (D − d2)⁺ are recomputed, not stored.
 //!
