@@ -521,15 +521,17 @@ fn reference_curves_r1_to_r6_item8() {
             ee = ee.max((interp(&xs, &ev, r[0]) - r[2]).abs());
         }
         println!(
-            "R{}: max |Δ(q/p)|/(q/p) = {:.2e}, max |Δεv| = {:.2e} (εa ≤ 5 %); εv iso = {:.3} % (ref {}); secant: max {} iterations, {} steps unconverged",
+            "R{}: max |Δ(q/p)|/(q/p) = {:.2e}, max |Δεv| = {:.2e} (εa ≤ 5 %); εv iso = {:.3} % (ref {}); secant: max {} iterations, {} steps unconverged, max lateral error {:.1e} p0",
             i + 1,
             eq,
             ee,
             100.0 * c.iso_eps_vol,
             iso_ref[i],
             c.max_iterations,
-            c.unconverged_steps
+            c.unconverged_steps,
+            c.max_lateral_error
         );
+        assert!(c.max_lateral_error < 1e-3);
         assert!((100.0 * c.iso_eps_vol - iso_ref[i]).abs() < 1e-3);
         if eq > 0.03 || ee > 0.003 {
             failures.push(format!("R{}: q/p {eq:e}, εv {ee:e}", i + 1));
@@ -636,4 +638,39 @@ fn contact_loss_and_volume_variants() {
     let mut sa = vec![0.0; v.state_len()];
     let s2 = init_isotropic_analytic(&v, 1e5, &mut sa);
     assert!((-s2.mean() / 1e5 - 1.0).abs() < 1e-12);
+}
+
+/// Dropping C_i (the seed's simplification, §5.4): "negligible for small increments" — the R2
+/// curve moves by far less than the reference tolerance; with C_i kept the corrector lands on
+/// the cone exactly (see `sliding_corrector_lands_on_the_cone`).
+#[test]
+fn dropping_c_is_a_small_change() {
+    let spec = ElementTestSpec::new(TestKind::Triaxial, 1e5, 0.05, 2e-5);
+    let a = run_element_test(&H3d::new(params(30.0, 60.0, 0, [12, 6, 6])).unwrap(), &spec).unwrap();
+    let b = run_element_test(&H3d::new(H3dParams { keep_c: false, ..params(30.0, 60.0, 0, [12, 6, 6]) }).unwrap(), &spec).unwrap();
+    let (mut eq, mut ev) = (0.0f64, 0.0f64);
+    for (x, y) in a.rows.iter().zip(&b.rows) {
+        eq = eq.max((x.q_over_p - y.q_over_p).abs() / x.q_over_p);
+        ev = ev.max((x.eps_vol - y.eps_vol).abs());
+    }
+    println!("keep_c = false vs true (R2 settings, εa ≤ 5 %): q/p {eq:.2e}, εv {ev:.2e}");
+    assert!(eq > 0.0 && eq < 0.01 && ev < 3e-4);
+}
+
+/// The AVX2 + FMA and baseline builds of the frame loop give the same bits (kernel.rs).
+#[test]
+fn simd_variants_bit_identical() {
+    let m1 = H3d::new(params(30.0, 60.0, 0, [12, 6, 6])).unwrap();
+    let m0 = m1.clone().with_simd(0);
+    assert_eq!(m0.simd_level(), 0);
+    let n = m1.state_len();
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    m1.init_isotropic(1e5, &mut a);
+    b.copy_from_slice(&a);
+    let de = Sym3([0.6e-5, 0.5e-5, -2e-5, 1e-6, -2e-6, 0.5e-6]);
+    for _ in 0..300 {
+        m1.step(&de, &mut a);
+        m0.step(&de, &mut b);
+    }
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
