@@ -42,7 +42,7 @@ def build(case: Case) -> Built:
     stages = stages_or_default(case, [StageConfig(name="collapse", duration=1.0)])
 
     def finalize(sim, run_dir) -> dict:
-        return surface_metrics(sim.field("position"), dx)
+        return surface_metrics(sim.field("position"), dx, ny)
 
     return Built(world, x, vol, stress, None, stages, None, finalize, {"length": L, "height": H, "thickness": T})
 
@@ -57,20 +57,21 @@ def surface_profile(x: np.ndarray, dx: float, xs: np.ndarray) -> np.ndarray:
     return out
 
 
-def toe_position(x: np.ndarray, dx: float) -> float:
-    """Run-out toe: the farthest x reached by the main body (particles with at least two
-    neighbours within 1.5Δx are counted, so isolated flying grains do not set the toe)."""
-    order = np.sort(x[:, 0])
-    # the toe is where the sorted x has its first gap larger than 2Δx, from the wall outwards
-    gaps = np.diff(order)
-    big = np.nonzero(gaps > 2 * dx)[0]
-    last = order[big[0]] if len(big) else order[-1]
-    return float(last + 0.5 * dx)
+def toe_position(x: np.ndarray, dx: float, layers: int) -> float:
+    """Run-out toe: the front of the continuous deposit, i.e. the largest x whose strip
+    [x − Δx/2, x + Δx/2] still holds a full row of particles across the slab (≥ ``layers``
+    particles), plus Δx/2. Single grains scattered ahead of the front (a quarter of a row in a
+    4-layer slab) do not make a deposit surface; the farthest particle is reported separately."""
+    xs = np.sort(x[:, 0])
+    counts = np.searchsorted(xs, xs + 0.5 * dx, side="right") - np.searchsorted(xs, xs - 0.5 * dx, side="left")
+    full = xs[counts >= layers]
+    return float((full.max() if len(full) else xs.max()) + 0.5 * dx)
 
 
-def surface_metrics(x: np.ndarray, dx: float) -> dict:
+def surface_metrics(x: np.ndarray, dx: float, layers: int) -> dict:
     ref = BUI2008_SURFACE
     z = surface_profile(x, dx, ref[:, 0])
     rms = float(np.sqrt(np.mean((z - ref[:, 1]) ** 2)))
-    toe = toe_position(x, dx)
-    return {"toe_m": toe, "toe_error": (toe - 0.44) / 0.44, "surface_rms_m": rms, "surface_z": z.tolist()}
+    toe = toe_position(x, dx, layers)
+    return {"toe_m": toe, "toe_error": (toe - 0.44) / 0.44, "surface_rms_m": rms, "surface_z": z.tolist(),
+            "farthest_particle_m": float(x[:, 0].max() + 0.5 * dx)}
