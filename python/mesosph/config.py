@@ -187,10 +187,24 @@ class DampingConfig(Strict):
 
 
 class UntilConfig(Strict):
-    #: stop the stage once E_k/E_p falls below this (checked every chunk)
+    """Stage-switching criteria, checked at every chunk end after ``min_time``; the stage ends
+    when every criterion given is met."""
+
+    #: E_k/E_p below this
     ke_ratio: Positive | None = None
+    #: a measured quantity (a column of series/main.csv, e.g. "rho" or "base_pressure_over_gammaH")
+    #: within ``tolerance`` (relative) of ``target``
+    measure: str | None = None
+    target: float | None = None
+    tolerance: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.02
     #: ... but not before this much simulated time
     min_time: NonNegative = 0.0
+
+    @model_validator(mode="after")
+    def _measure_needs_target(self):
+        if (self.measure is None) != (self.target is None):
+            raise ValueError("measure and target must be given together")
+        return self
 
 
 class StageConfig(Strict):

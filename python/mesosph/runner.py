@@ -243,9 +243,9 @@ class Runner:
                     if self.sim.time >= st.next_snapshot:
                         self.snapshot()
                         st.next_snapshot += every
-                    u = stage.until
-                    if u.ke_ratio is not None and self.sim.time - st.stage_t0 >= u.min_time and row["ke_ratio"] < u.ke_ratio:
-                        reason = f"ke_ratio < {u.ke_ratio:g}"
+                    met = _criteria_met(stage.until, row, self.sim.time - st.stage_t0)
+                    if met:
+                        reason = met
                         break
                     if st.chunks % self.case.output.checkpoint_every_chunks == 0:
                         st.wall_time += time.perf_counter() - t_start
@@ -291,6 +291,24 @@ class Runner:
         self.meta["wall_time_s"] = self.state.wall_time
         atomic_write_json(self.out / "meta.json", self.meta)
         return summary
+
+
+def _criteria_met(u, row: dict, t_stage: float) -> str | None:
+    """The reason a stage ends now, or None: every given criterion must hold after min_time."""
+    if t_stage < u.min_time or (u.ke_ratio is None and u.measure is None):
+        return None
+    reasons = []
+    if u.ke_ratio is not None:
+        if not row["ke_ratio"] < u.ke_ratio:
+            return None
+        reasons.append(f"ke_ratio < {u.ke_ratio:g}")
+    if u.measure is not None:
+        if u.measure not in row:
+            raise CaseError(f"until.measure: '{u.measure}' is not measured by this scenario; known: {sorted(row)}")
+        if not abs(row[u.measure] - u.target) <= u.tolerance * abs(u.target):
+            return None
+        reasons.append(f"{u.measure} within {100 * u.tolerance:g} % of {u.target:g}")
+    return " and ".join(reasons)
 
 
 class _Progress:

@@ -100,3 +100,17 @@ def test_collapse_coarse_runout(tmp_path):
     s = Runner(case, tmp_path / "c").run()
     assert abs(s["toe_error"]) < 0.25, s["toe_m"]
     assert s["surface_rms_m"] < 0.01
+
+
+def test_stage_switches_when_a_measured_pressure_reaches_its_target(tmp_path):
+    # The column settles under viscous damping; the stage must end as soon as the base pressure
+    # is within 1 % of γH (and not before), long before its 2 s duration.
+    case = parse_case({**COLUMN, "stages": [{"name": "settle", "duration": 2.0, "damping": {"type": "viscous", "xi": 0.05},
+                                            "until": {"measure": "base_pressure_over_gammaH", "target": 1.0, "tolerance": 0.01}}]})
+    s = Runner(case, tmp_path / "m").run()
+    st = s["stages"][0]
+    assert st["ended_by"].startswith("base_pressure_over_gammaH within 1 %")
+    assert st["t_end"] < 1.0
+    ser = read_series(tmp_path / "m" / "series" / "main.csv")
+    assert abs(ser["base_pressure_over_gammaH"][-1] - 1.0) <= 0.01
+    assert abs(ser["base_pressure_over_gammaH"][-2] - 1.0) > 0.01
