@@ -78,6 +78,7 @@ fn sph_reference(c: &mut Criterion) {
         contact: Default::default(),
         walls: vec![],
         limits: Default::default(),
+        structures: vec![],
     };
     let nn = x.len();
     let mut w = World::new(cfg, ParticleInit { x, volume: vec![dx * dx * dx; nn], stress: vec![], velocity: vec![] }).unwrap();

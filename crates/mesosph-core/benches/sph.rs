@@ -33,6 +33,7 @@ fn block(n: usize) -> World {
         contact: Default::default(),
         walls: vec![],
         limits: Default::default(),
+        structures: vec![],
     };
     let nn = x.len();
     World::new(cfg, ParticleInit { x, volume: vec![dx * dx * dx; nn], stress: vec![], velocity: v }).unwrap()

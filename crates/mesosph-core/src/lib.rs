@@ -20,6 +20,7 @@ pub mod neighbors;
 pub mod particles;
 pub mod sph;
 pub mod stepper;
+pub mod structures;
 pub mod world;
 
 pub use config::WorldConfig;

@@ -1,11 +1,13 @@
 //! One time step as an ordered list of named, timed stages (architecture habit 2):
 //!
-//! 1. kick ½Δt and drift (KDK leapfrog, `sph-fem.md` §A11)
+//! 1. kick ½Δt and drift (KDK leapfrog, `sph-fem.md` §A11); FE structures sub-cycle over Δt
+//!    with the held contact node forces (`structures.rs`, timer 6)
 //! 2. neighbour list (rebuilt when a particle moved more than skin/2)
 //! 3. velocity gradient and density rate (§A2, §A3)
 //! 4. density and constitutive update, objective (Jaumann or corotational, §A5 / 3D-H §13)
 //! 5. forces: momentum equation (§A4) with viscosity and artificial stress (§A6, §A7)
-//! 6. contact with rigid walls (§B3), damping of quasi-static stages (§A12)
+//! 6. contact with rigid walls (§B3), particle-to-face contact with the FE structures (timer 6),
+//!    damping of quasi-static stages (§A12)
 //! 7. kick ½Δt, checks (quarantine)
 
 use crate::config::{Damping, DensityUpdate};
@@ -70,6 +72,11 @@ impl World {
         t0 = self.timers.lap(0, t0);
         self.time += dt;
         self.steps += 1;
+        // 1b. FE structures: sub-cycle over Δt with the held contact node forces
+        if !self.structures.is_empty() {
+            self.advance_structures(dt)?;
+            t0 = self.timers.lap(6, t0);
+        }
         // 2–4. neighbours, velocity gradient, constitutive update
         self.update_neighbours(&mut t0);
         self.rates(0.5 * dt);
@@ -233,6 +240,18 @@ impl World {
             fc.iter_mut().for_each(|f| *f = Vec3::ZERO);
             let offset = self.config.contact.offset_over_dx * dx;
             self.walls.apply(&p.x, &p.v, &p.m, &self.contact_law, offset, dt, fc, &mut self.scratch.wall_tmp);
+        }
+        // particle-to-face contact with the FE structures (timed as stage 6)
+        if !self.structures.is_empty() {
+            *t0 = self.timers.lap(5, *t0);
+            let mut fc = std::mem::take(&mut self.particles.f_contact);
+            self.structure_contact(dt, &mut fc);
+            self.particles.f_contact = fc;
+            *t0 = self.timers.lap(6, *t0);
+        }
+        {
+            let p = &self.particles;
+            let fc = &p.f_contact;
             acc.par_iter_mut().zip(fc.par_iter()).zip(p.m.par_iter()).for_each(|((a, f), m)| *a += *f * (1.0 / m));
         }
         // damping of quasi-static stages

@@ -70,6 +70,8 @@ pub struct Scratch {
     pub r_art: Vec<Sym3>,
     pub f_ext: Vec<Vec3>,
     pub wall_tmp: Vec<Vec3>,
+    /// Slave penalty stiffness per particle for the face contact (all = contact_law.k_n).
+    pub slave_k: Vec<f64>,
 }
 
 /// A simulation world.
@@ -78,6 +80,8 @@ pub struct World {
     pub config: WorldConfig,
     pub particles: Particles,
     pub walls: WallSet,
+    /// FE structures with their particle-to-face contact (`structures.rs`).
+    pub structures: Vec<crate::structures::StructureBody>,
     pub material: Material,
     pub time: f64,
     pub steps: u64,
@@ -157,10 +161,12 @@ impl World {
         };
         let z_datum = p.x.iter().map(|x| x.0[2]).fold(f64::INFINITY, f64::min) - 0.5 * dx;
         let walls = WallSet::new(config.build_walls(), n);
+        let structures = crate::structures::build_all(&config, n)?;
         let mut w = World {
             config,
             particles: p,
             walls,
+            structures,
             material,
             time: 0.0,
             steps: 0,

@@ -25,6 +25,7 @@ fn config(material: MaterialConfig, dx: f64, walls: Vec<WallConfig>, gravity: [f
         contact: Default::default(),
         walls,
         limits: Default::default(),
+        structures: vec![],
     }
 }
 

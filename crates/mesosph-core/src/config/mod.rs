@@ -317,6 +317,24 @@ pub struct WorldConfig {
     pub walls: Vec<WallConfig>,
     #[serde(default)]
     pub limits: Limits,
+    /// Explicit FE structures in contact with the soil (the trapdoor plate), `sph-fem.md` §B3.
+    #[serde(default)]
+    pub structures: Vec<StructureSpec>,
+}
+
+/// One FE structure of the world: its FEM configuration and the particle-to-face contact
+/// (k1, k_t/k_n, ζ and δ₀/Δx come from the shared `contact` section).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSpec {
+    /// The FE model (its `name` names the structure in outputs and bindings).
+    pub structure: crate::fem::StructureConfig,
+    /// Coulomb friction μ between the soil and the structure's contact faces.
+    #[serde(default)]
+    pub friction: f64,
+    /// Largest depth of a particle behind a face that still counts as contact (m); None = Δx/2.
+    #[serde(default)]
+    pub max_depth: Option<f64>,
 }
 fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
@@ -375,6 +393,19 @@ impl WorldConfig {
                 }
             };
             check(mu >= 0.0, || format!("walls[{i}] ({name}).friction: {mu} must be ≥ 0"))?;
+        }
+        for (i, st) in self.structures.iter().enumerate() {
+            let path = format!("structures[{i}]");
+            st.structure.validate(&format!("{path}.structure")).map_err(ConfigError)?;
+            let name = &st.structure.name;
+            check(!name.is_empty(), || format!("{path}.structure.name: must not be empty"))?;
+            check(self.structures[..i].iter().all(|o| &o.structure.name != name), || {
+                format!("{path}.structure.name: '{name}' is used by another structure")
+            })?;
+            check(st.friction >= 0.0 && st.friction.is_finite(), || format!("{path}.friction: {} must be ≥ 0", st.friction))?;
+            if let Some(d) = st.max_depth {
+                check(d > 0.0 && d.is_finite(), || format!("{path}.max_depth: {d} must be > 0"))?;
+            }
         }
         Ok(())
     }

@@ -45,7 +45,7 @@
 
 use super::hex8::{gauss_points, shape, Hex8Geometry};
 use super::mesh::Mesh;
-use super::motion::{Dof, MotionConfig, MotionKind, SupportConfig};
+use super::motion::{Curve, Dof, MotionConfig, MotionKind, SupportConfig};
 use super::FemMaterial;
 use crate::math::{Sym3, Vec3};
 use rayon::prelude::*;
@@ -358,6 +358,21 @@ impl Structure {
         }
         self.compute_internal_force();
         self.a.copy_from_slice(&st.a);
+        Ok(())
+    }
+
+    /// The prescribed motions (in configuration order).
+    pub fn motions(&self) -> &[MotionConfig] {
+        &self.motions
+    }
+    /// Replace the curve of motion `index` (e.g. start the door at the beginning of stage II,
+    /// `curve` in absolute time). The constrained velocities follow the new curve at once.
+    pub fn set_motion_curve(&mut self, index: usize, curve: Curve) -> Result<(), String> {
+        let n = self.motions.len();
+        let m = self.motions.get_mut(index).ok_or_else(|| format!("motion {index}: the structure has {n} motion(s)"))?;
+        curve.validate(&format!("motions[{index}].curve"))?;
+        m.curve = curve;
+        self.apply_constraint_velocities();
         Ok(())
     }
 

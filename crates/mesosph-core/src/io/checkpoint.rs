@@ -2,7 +2,7 @@
 //!
 //! A checkpoint holds the configuration, the particle store, the walls (with their tangential
 //! contact history), the clock, the stage damping and the positions of the last neighbour
-//! build: on load the list is rebuilt from those positions, so the neighbour order, and hence
+//! build, and the FE structures with their face-contact history: on load the list is rebuilt from those positions, so the neighbour order, and hence
 //! every sum, is the same as in the uninterrupted run.
 
 use crate::config::{Damping, WorldConfig};
@@ -14,7 +14,7 @@ use crate::world::{Material, Scratch, World};
 use serde::{Deserialize, Serialize};
 
 /// Format version; bump on any layout change.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"MESOSPH\0";
 
 #[derive(Serialize, Deserialize)]
@@ -37,6 +37,8 @@ struct Snapshot {
     x_build: Vec<Vec3>,
     nl_radius: f64,
     timers: StageTimers,
+    /// FE structures and their face-contact state (rebuilt from the config, then restored).
+    structures: Vec<crate::structures::BodyState>,
 }
 
 impl World {
@@ -60,6 +62,7 @@ impl World {
             x_build: self.scratch.nl.x_build.clone(),
             nl_radius: self.scratch.nl.radius,
             timers: self.timers.clone(),
+            structures: self.structures.iter().map(|b| b.state()).collect(),
         };
         let mut out = MAGIC.to_vec();
         out.extend(bincode::serialize(&s).expect("checkpoint serialises"));
@@ -87,10 +90,18 @@ impl World {
             damping_ratio: config.contact.damping_ratio,
             friction: 0.0,
         };
+        let mut structures = crate::structures::build_all(&config, particles.len()).map_err(|e| e.0)?;
+        if structures.len() != s.structures.len() {
+            return Err(format!("corrupt checkpoint: {} structure states for {} structures", s.structures.len(), structures.len()));
+        }
+        for (b, st) in structures.iter_mut().zip(&s.structures) {
+            b.restore(st).map_err(|e| format!("checkpoint, structure '{}': {e}", b.name))?;
+        }
         Ok(World {
             config,
             particles,
             walls: s.walls,
+            structures,
             material,
             time: s.time,
             steps: s.steps,

@@ -1,0 +1,204 @@
+//! FE structures wired into the World (issue 2, `sph-fem.md` §B3–B4): an SPH column resting
+//! on an FE plate under gravity, the same column on a rigid plane, action = reaction between
+//! particles and FE nodes, prescribed door motion at run time, bitwise restart with a
+//! structure, thread-count independence and key-path errors.
+
+use mesosph_core::config::{Damping, MaterialConfig, SphConfig, StructureSpec, WallConfig, WorldConfig};
+use mesosph_core::fem::{BoxMesh, Dof, FemMaterial, MeshConfig, MotionConfig, MotionKind, StructureConfig, SupportConfig, Curve};
+use mesosph_core::math::Vec3;
+use mesosph_core::{ParticleInit, World};
+
+const DX: f64 = 0.02;
+const NXY: usize = 4;
+const NZ: usize = 10;
+const G: f64 = 9.81;
+
+fn lattice() -> Vec<Vec3> {
+    let mut v = Vec::new();
+    for i in 0..NXY {
+        for j in 0..NXY {
+            for k in 0..NZ {
+                v.push(Vec3::new((i as f64 + 0.5) * DX, (j as f64 + 0.5) * DX, (k as f64 + 0.5) * DX));
+            }
+        }
+    }
+    v
+}
+
+/// A steel plate under the whole periodic cell, top face at z = 0, bottom face held (x, y, z),
+/// or rigid. Its bottom face carries a (zero) velocity motion in z so the door can be started.
+fn plate(rigid: bool) -> StructureConfig {
+    let l = NXY as f64 * DX;
+    StructureConfig {
+        name: "door".into(),
+        mesh: MeshConfig::Box(BoxMesh { origin: [0.0, 0.0, -0.02], size: [l, l, 0.02], divisions: Some([4, 4, 2]), element_size: None }),
+        material: FemMaterial::STEEL,
+        rigid,
+        time_step_safety: 0.9,
+        damping: 0.0,
+        supports: vec![SupportConfig { node_set: "bottom".into(), dofs: vec![Dof::X, Dof::Y] }],
+        motions: vec![MotionConfig { node_set: "bottom".into(), dofs: vec![Dof::Z], kind: MotionKind::Velocity, curve: Curve(vec![[0.0, 0.0]]) }],
+        contact_faces: vec!["top".into()],
+    }
+}
+
+fn world(material: MaterialConfig, fe: Option<StructureConfig>, friction: f64) -> World {
+    let l = NXY as f64 * DX;
+    let walls = if fe.is_some() {
+        vec![]
+    } else {
+        vec![WallConfig::Plane { name: "door".into(), point: [0.0; 3], normal: [0.0, 0.0, 1.0], friction, u_axis: None, u_range: None, v_range: None, motion: vec![] }]
+    };
+    let cfg = WorldConfig {
+        sph: SphConfig { dx: DX, periodic_x: Some([0.0, l]), periodic_y: Some([0.0, l]), ..Default::default() },
+        material,
+        gravity: [0.0, 0.0, -G],
+        contact: Default::default(),
+        walls,
+        limits: Default::default(),
+        structures: fe.map(|s| vec![StructureSpec { structure: s, friction, max_depth: None }]).unwrap_or_default(),
+    };
+    let x = lattice();
+    let n = x.len();
+    World::new(cfg, ParticleInit { x, volume: vec![DX * DX * DX; n], stress: vec![], velocity: vec![] }).unwrap()
+}
+
+fn elastic() -> MaterialConfig {
+    MaterialConfig::Elastic { density: 1600.0, young: 20e6, poisson: 0.3 }
+}
+
+fn weight(w: &World) -> f64 {
+    w.particles.m.iter().sum::<f64>() * G
+}
+
+/// Settle with viscous damping, then average the door force over the last `avg` steps.
+fn settle(w: &mut World, t_end: f64, avg: usize, door: impl Fn(&World) -> f64) -> f64 {
+    w.damping = Damping::Viscous { xi: 0.05 };
+    while w.time < t_end {
+        w.advance(100).unwrap();
+    }
+    let mut s = 0.0;
+    for _ in 0..avg {
+        w.step().unwrap();
+        s += door(w);
+    }
+    s / avg as f64
+}
+
+fn fe_door(w: &World) -> f64 {
+    w.structure_force("door").unwrap().0
+}
+
+#[test]
+fn column_on_fe_plate_carries_its_weight_like_a_rigid_plane() {
+    let t0 = std::time::Instant::now();
+    let mut fe = world(elastic(), Some(plate(false)), 0.5);
+    let f_fe = settle(&mut fe, 0.3, 200, fe_door);
+    let wgt = weight(&fe);
+    // penetration = F/k per particle in contact, k = min(k_master, k_slave) = k_slave here
+    let b = &fe.structures[0];
+    let c = &b.contact.contact;
+    let active: Vec<usize> = (0..fe.particles.len()).filter(|&i| c.pairs[i].face != u32::MAX).collect();
+    let k = fe.contact_law.k_n;
+    let kmin = b.contact.stiffness.iter().fold(f64::INFINITY, |a, &v| a.min(v));
+    assert!(kmin > 100.0 * k, "master stiffness {kmin} vs slave {k}");
+    let pen: f64 = active.iter().map(|&i| c.penetration[i]).sum::<f64>() / active.len() as f64;
+    let f_per = fe_door(&fe) / active.len() as f64;
+    // Σ forces on particles = −Σ forces on FE nodes (round-off)
+    let fp = c.point_force.iter().fold(Vec3::ZERO, |s, f| s + *f);
+    let fn_ = c.total_master_force();
+    let (fnorm, fvec) = fe.structure_force("door").unwrap();
+    let mut rigid = world(elastic(), None, 0.5);
+    let f_rig = settle(&mut rigid, 0.3, 200, |w| -w.wall_forces()[0].1 .0[2]);
+    eprintln!(
+        "FE plate: door/weight {:.5}, rigid: {:.5}, FE/rigid {:.5}; {} in contact, mean penetration {:.4e} m vs F/k {:.4e} m; \
+         Σf_particles + Σf_nodes = {:.2e} N; substeps {}; {:.1} s",
+        f_fe / wgt, f_rig / weight(&rigid), f_fe / f_rig, active.len(), pen, f_per / k, (fp + fn_).norm(),
+        fe.structures[0].structure.substeps(), t0.elapsed().as_secs_f64()
+    );
+    assert_eq!(active.len(), NXY * NXY, "the bottom layer is in contact");
+    assert!((f_fe / wgt - 1.0).abs() < 0.01, "FE door force / weight = {}", f_fe / wgt);
+    assert!((f_rig / weight(&rigid) - 1.0).abs() < 0.01);
+    assert!((f_fe / f_rig - 1.0).abs() < 0.01, "FE / rigid door force = {}", f_fe / f_rig);
+    assert!((pen / (f_per / k) - 1.0).abs() < 0.02, "penetration {pen} vs F/k {}", f_per / k);
+    assert!((fp + fn_).norm() < 1e-12 * wgt, "action ≠ reaction: {:?}", fp + fn_);
+    assert!((fvec.0[2] + fnorm).abs() < 1e-3 * fnorm, "force vector {fvec:?} vs normal {fnorm}");
+    // the particle contact forces seen by the World include the FE ones
+    let fz: f64 = fe.particles.f_contact.iter().map(|f| f.0[2]).sum();
+    assert!((fz - fp.0[2]).abs() < 1e-12 * wgt);
+}
+
+#[test]
+fn door_motion_started_at_run_time_lowers_the_plate_and_unloads_it() {
+    let mut w = world(elastic(), Some(plate(true)), 0.5);
+    let f0 = settle(&mut w, 0.2, 50, fe_door);
+    w.damping = Damping::None;
+    let t0 = w.time;
+    let v = 0.05;
+    w.set_structure_motion("door", 0, vec![[t0, 0.0], [t0 + 0.01, -v]]).unwrap();
+    assert!(w.set_structure_motion("door", 1, vec![[0.0, 0.0]]).is_err());
+    assert!(w.set_structure_motion("nope", 0, vec![[0.0, 0.0]]).unwrap_err().contains("no structure named 'nope'"));
+    let steps = 400;
+    w.advance(steps).unwrap();
+    let t = w.time - t0;
+    let expected = -v * (t - 0.005);
+    let uz = w.structure_mesh("door").unwrap().2[0].0[2];
+    let f1 = fe_door(&w);
+    eprintln!("door lowered by {uz:.6e} m (exact {expected:.6e}) in {t:.4} s; force {f0:.3} → {f1:.3} N");
+    assert!((uz / expected - 1.0).abs() < 1e-9, "displacement {uz} vs {expected}");
+    assert!(f1 < 0.9 * f0, "the lowered door unloads: {f0} → {f1}");
+}
+
+fn dp() -> MaterialConfig {
+    MaterialConfig::DruckerPrager { density: 1600.0, young: 20e6, poisson: 0.3, phi_deg: 30.0, cohesion: 0.0, psi_deg: 0.0 }
+}
+
+#[test]
+fn checkpoint_with_a_structure_is_bitwise_and_thread_independent() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut w = world(dp(), Some(plate(false)), 0.5);
+            w.damping = Damping::Kinetic;
+            w.advance(300).unwrap();
+            w.set_structure_motion("door", 0, vec![[w.time, 0.0], [w.time + 0.002, -0.1]]).unwrap();
+            w.damping = Damping::None;
+            w.advance(37).unwrap();
+            w
+        })
+    };
+    let mut a = run(2);
+    let bytes = a.checkpoint_bytes();
+    a.advance(150).unwrap();
+    let mut b = World::from_checkpoint(&bytes).unwrap();
+    b.advance(150).unwrap();
+    let same = |a: &World, b: &World| {
+        assert_eq!(a.particles.x, b.particles.x);
+        assert_eq!(a.particles.v, b.particles.v);
+        assert_eq!(a.particles.sigma, b.particles.sigma);
+        assert_eq!(a.time, b.time);
+        assert_eq!(a.structure_mesh("door").unwrap(), b.structure_mesh("door").unwrap());
+        assert_eq!(a.structure_force("door").unwrap(), b.structure_force("door").unwrap());
+        assert_eq!(a.structures[0].state(), b.structures[0].state());
+    };
+    same(&a, &b);
+    assert!(a.structure_force("door").unwrap().0 > 0.0);
+    let mut c = run(1);
+    c.advance(150).unwrap();
+    same(&a, &c);
+}
+
+#[test]
+fn bad_structure_config_names_the_key_path() {
+    let w = world(elastic(), Some(plate(false)), 0.5);
+    let mut v: serde_json::Value = serde_json::to_value(&w.config).unwrap();
+    v["structures"][0]["structure"]["material"]["young"] = (-1.0).into();
+    let e = WorldConfig::from_json(&v.to_string()).unwrap_err();
+    assert!(e.0.starts_with("structures[0].structure.material.young"), "{e}");
+    let mut v: serde_json::Value = serde_json::to_value(&w.config).unwrap();
+    v["structures"][0]["friction"] = (-0.5).into();
+    assert!(WorldConfig::from_json(&v.to_string()).unwrap_err().0.starts_with("structures[0].friction"));
+    let mut v: serde_json::Value = serde_json::to_value(&w.config).unwrap();
+    v["structures"][0]["mu"] = 0.5.into();
+    assert!(WorldConfig::from_json(&v.to_string()).unwrap_err().0.contains("unknown field `mu`"));
+}
