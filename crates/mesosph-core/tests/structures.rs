@@ -129,7 +129,7 @@ fn column_on_fe_plate_carries_its_weight_like_a_rigid_plane() {
 }
 
 #[test]
-fn door_motion_started_at_run_time_lowers_the_plate_and_unloads_it() {
+fn door_motion_started_at_run_time_lowers_the_plate_exactly() {
     let mut w = world(elastic(), Some(plate(true)), 0.5);
     let f0 = settle(&mut w, 0.2, 50, fe_door);
     w.damping = Damping::None;
@@ -144,9 +144,11 @@ fn door_motion_started_at_run_time_lowers_the_plate_and_unloads_it() {
     let expected = -v * (t - 0.005);
     let uz = w.structure_mesh("door").unwrap().2[0].0[2];
     let f1 = fe_door(&w);
-    eprintln!("door lowered by {uz:.6e} m (exact {expected:.6e}) in {t:.4} s; force {f0:.3} → {f1:.3} N");
+    let zmin = w.particles.x.iter().map(|x| x.0[2]).fold(f64::INFINITY, f64::min);
+    eprintln!("door lowered by {uz:.6e} m (exact {expected:.6e}) in {t:.4} s; force {f0:.3} → {f1:.3} N; lowest particle z {zmin:.5e}");
     assert!((uz / expected - 1.0).abs() < 1e-9, "displacement {uz} vs {expected}");
-    assert!(f1 < 0.9 * f0, "the lowered door unloads: {f0} → {f1}");
+    // the column follows the door (a = 5 m/s² < g): it stays in contact and above the plate
+    assert!(f1 > 0.0 && zmin > uz, "force {f1}, lowest particle {zmin} vs plate top {uz}");
 }
 
 fn dp() -> MaterialConfig {
@@ -161,7 +163,7 @@ fn checkpoint_with_a_structure_is_bitwise_and_thread_independent() {
             let mut w = world(dp(), Some(plate(false)), 0.5);
             w.damping = Damping::Kinetic;
             w.advance(300).unwrap();
-            w.set_structure_motion("door", 0, vec![[w.time, 0.0], [w.time + 0.002, -0.1]]).unwrap();
+            w.set_structure_motion("door", 0, vec![[w.time, 0.0], [w.time + 0.05, -0.02]]).unwrap();
             w.damping = Damping::None;
             w.advance(37).unwrap();
             w
