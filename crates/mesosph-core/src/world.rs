@@ -220,6 +220,14 @@ impl World {
         self.walls.walls.iter().zip(&self.walls.force).map(|(w, f)| (w.name.clone(), *f)).collect()
     }
 
+    /// Set gravity (m/s²) for the soil and every FE structure.
+    pub fn set_gravity(&mut self, g: [f64; 3]) {
+        self.config.gravity = g;
+        for b in &mut self.structures {
+            b.structure.set_gravity(Vec3(g));
+        }
+    }
+
     /// Reset the displacement reference (start of a new stage).
     pub fn reset_displacement(&mut self) {
         self.particles.reset_displacement();

@@ -213,7 +213,65 @@ impl Simulation {
     }
 
     fn set_gravity(&mut self, g: [f64; 3]) {
-        self.world.config.gravity = g;
+        self.world.set_gravity(g);
+    }
+
+    /// Names of the FE structures, in configuration order.
+    fn structure_names(&self) -> Vec<String> {
+        self.world.structure_names()
+    }
+
+    /// Force of the soil on structure `name`: (Σ face normal forces in N, (fx, fy, fz) in N,
+    /// the sum of the contact forces on its nodes).
+    fn structure_force(&self, name: &str) -> PyResult<(f64, [f64; 3])> {
+        let (n, f) = self.world.structure_force(name).map_err(value_err)?;
+        Ok((n, f.0))
+    }
+
+    /// Replace the curve of motion `index` of structure `name`: rows [t, value] in absolute
+    /// time (m/s for a velocity motion, m for a displacement motion), e.g. start the FE door
+    /// at the beginning of stage II.
+    #[pyo3(signature = (name, rows, index=0))]
+    fn set_structure_motion(&mut self, name: &str, rows: Vec<[f64; 2]>, index: usize) -> PyResult<()> {
+        self.world.set_structure_motion(name, index, rows).map_err(value_err)
+    }
+
+    /// Mesh of structure `name`: (points (n, 3) current positions, connectivity (e, 8) in VTK
+    /// hexahedron order, displacement (n, 3), element stress (e, 6) Voigt xx yy zz yz xz xy, Pa, tension positive).
+    #[allow(clippy::type_complexity)]
+    fn structure_mesh<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (x, conn, u, sig) = self.world.structure_mesh(name).map_err(value_err)?;
+        let (nn, ne) = (x.len(), conn.len());
+        let flat3 = |v: Vec<Vec3>| v.into_iter().flat_map(|a| a.0).collect::<Vec<f64>>();
+        let c: Vec<i64> = conn.iter().flat_map(|e| e.iter().map(|&k| k as i64)).collect();
+        let s: Vec<f64> = sig.iter().flat_map(|t| t.0).collect();
+        Ok((
+            PyArray1::from_vec(py, flat3(x)).reshape([nn, 3])?,
+            PyArray1::from_vec(py, c).reshape([ne, 8])?,
+            PyArray1::from_vec(py, flat3(u)).reshape([nn, 3])?,
+            PyArray1::from_vec(py, s).reshape([ne, 6])?,
+        ))
+    }
+
+    /// Contact faces of structure `name`: (face centres (f, 3), current areas (f), normal
+    /// contact force per face (f), N; pressure = force / area).
+    #[allow(clippy::type_complexity)]
+    fn structure_face_pressure<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let (c, a, f) = self.world.structure_face_forces(name).map_err(value_err)?;
+        let nf = c.len();
+        Ok((
+            PyArray1::from_vec(py, c.into_iter().flat_map(|v| v.0).collect()).reshape([nf, 3])?,
+            PyArray1::from_vec(py, a),
+            PyArray1::from_vec(py, f),
+        ))
     }
 
     fn reset_displacement(&mut self) {
