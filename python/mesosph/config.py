@@ -248,7 +248,16 @@ class TrapdoorScenario(Strict):
     h_over_b: Annotated[float, _range(0.25, 8.0)] = 1.0
     #: quasi-2D slab: periodic along y, this many spacings thick (None = full 3D box)
     slab_layers: Annotated[int, Field(ge=4, le=200)] | None = None
-    door: Literal["rigid"] = "rigid"
+    #: the door: a rigid moving plane patch, or an explicit FE steel plate (hexahedra,
+    #: sub-cycled, particle-to-face penalty contact; ``docs/fem.md``)
+    door: Literal["rigid", "fe"] = "rigid"
+    #: FE door: plate thickness (m; the plate spans door_width × box width, or the slab width,
+    #: top face at z = 0), element size (m) and steel E (Pa), ν, ρ (kg/m³)
+    door_thickness: Positive = 0.03
+    door_element_size: Positive = 0.01
+    door_young: Positive = 210e9
+    door_poisson: Annotated[float, _range(-1.0, 0.5, lo_open=True, hi_open=True)] = 0.3
+    door_density: Positive = 7850.0
     wall_friction: NonNegative = 0.05
     base_friction: NonNegative = 0.5
     door_friction: NonNegative = 0.5

@@ -68,6 +68,30 @@ def write_vtu(path: Path, fields: dict[str, np.ndarray]) -> None:
     del buf
 
 
+def write_fe_vtu(path: Path, points: np.ndarray, hexes: np.ndarray, displacement: np.ndarray, stress: np.ndarray,
+                 faces: np.ndarray, face_force_n: np.ndarray, face_area: np.ndarray) -> None:
+    """An FE structure as VTK hexahedra (point data ``displacement``, cell data ``stress``,
+    Voigt reordered for ParaView) plus its contact faces as quads with cell data
+    ``contact_pressure`` (Pa) and ``contact_force_n`` (N); each array is zero on the other
+    cell block."""
+    import meshio
+
+    ne, nf = len(hexes), len(faces)
+    sig = np.asarray(stress, float)[:, VOIGT_TO_PARAVIEW]
+    p = np.asarray(face_force_n, float) / np.asarray(face_area, float)
+    mesh = meshio.Mesh(
+        np.asarray(points, float),
+        [("hexahedron", np.asarray(hexes, np.int64)), ("quad", np.asarray(faces, np.int64))],
+        point_data={"displacement": np.asarray(displacement, float)},
+        cell_data={"stress": [sig, np.zeros((nf, 6))],
+                   "contact_pressure": [np.zeros(ne), p],
+                   "contact_force_n": [np.zeros(ne), np.asarray(face_force_n, float)]},
+    )
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp.vtu")
+    meshio.write(tmp, mesh, file_format="vtu", binary=True, compression=None)
+    os.replace(tmp, path)
+
+
 def write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
     """A ParaView collection of (time, file) entries."""
     lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]

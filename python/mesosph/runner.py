@@ -5,6 +5,8 @@ The folder carries its own metadata (architecture habit 13)::
     case.resolved.toml   the fully resolved case        meta.json     version, git hash, timings
     series/main.csv      time series (energies, wall forces, scenario measurements)
     vtu/*.vtu + run.pvd  ParaView snapshots             snapshots/*.npz  the same as arrays
+    vtu/<name>_*.vtu + <name>.pvd  FE structures (hexahedra with displacement and stress,
+                         contact faces as quads with their pressure)
     checkpoint/          last good checkpoint + runner state   summary.json  results
     failure.json         only when the run went unstable
 
@@ -30,7 +32,7 @@ import tomli_w
 from . import __version__
 from ._core import InstabilityError, Simulation
 from .config import Case, CaseError, case_to_dict, parse_case
-from .outputs import Series, atomic_write_bytes, atomic_write_json, atomic_write_text, write_pvd, write_vtu
+from .outputs import Series, atomic_write_bytes, atomic_write_json, atomic_write_text, write_fe_vtu, write_pvd, write_vtu
 from .scenarios import build
 
 
@@ -117,9 +119,10 @@ class Runner:
                 f.unlink(missing_ok=True)
         atomic_write_json(self.out / "meta.json", self.meta)
         self.walls = list(self.sim.wall_forces().keys())
+        self.structures = list(self.sim.structure_names())
         extra = list(self.built.measure(self.sim).keys()) if self.built.measure else []
         cols = ["time", "step", "dt", "stage", "kinetic_energy", "potential_energy", "ke_ratio"]
-        cols += [f"{w}_{c}" for w in self.walls for c in ("fx", "fy", "fz")] + extra
+        cols += [f"{w}_{c}" for w in self.walls + self.structures for c in ("fx", "fy", "fz")] + extra
         self.series = Series(self.out / "series" / "main.csv", cols)
         self.tables = []
         for name, tcols, fn in self.built.tables:
@@ -139,6 +142,9 @@ class Runner:
                "potential_energy": ep, "ke_ratio": ek / ep if ep > 0 else float("nan")}
         for w, f in s.wall_forces().items():
             row[f"{w}_fx"], row[f"{w}_fy"], row[f"{w}_fz"] = f
+        for name in self.structures:
+            # force of the soil on the FE structure (sum of its contact node forces), like a wall
+            row[f"{name}_fx"], row[f"{name}_fy"], row[f"{name}_fz"] = s.structure_force(name)[1]
         if self.built.measure:
             row.update(self.built.measure(s))
         return row
@@ -171,6 +177,14 @@ class Runner:
         self.state.snapshots.append((s.time, vtu, npz))
         if self.case.output.vtu:
             write_pvd(self.out / "run.pvd", [(t, f"vtu/{v}") for t, v, _ in self.state.snapshots])
+            # FE structures: vtu/<name>_XXXXXX.vtu + <name>.pvd (hexahedra + contact quads)
+            for name in self.structures:
+                pts, hexes, disp, sig = s.structure_mesh(name)
+                _, area, fn = s.structure_face_pressure(name)
+                write_fe_vtu(self.out / "vtu" / f"{name}_{k:06d}.vtu", pts, hexes, disp, sig,
+                             s.structure_contact_faces(name), fn, area)
+                write_pvd(self.out / f"{name}.pvd",
+                          [(t, f"vtu/{name}_{i:06d}.vtu") for i, (t, _, _) in enumerate(self.state.snapshots)])
 
     def checkpoint(self) -> None:
         ck = self.out / "checkpoint"

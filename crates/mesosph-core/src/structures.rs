@@ -160,6 +160,12 @@ impl World {
         Ok((centers, areas, b.contact.contact.face_normal_force.clone()))
     }
 
+    /// Node quadruples of the contact faces of `name` (outward normal, same order as
+    /// [`World::structure_face_forces`]).
+    pub fn structure_contact_faces(&self, name: &str) -> Result<Vec<[usize; 4]>, String> {
+        Ok(self.structures[self.structure_index(name)?].contact.face_nodes.clone())
+    }
+
     /// Mesh of `name`: (current node positions, connectivity, displacements, element stresses).
     pub fn structure_mesh(&self, name: &str) -> Result<(Vec<Vec3>, Vec<[usize; 8]>, Vec<Vec3>, Vec<Sym3>), String> {
         let b = &self.structures[self.structure_index(name)?];

@@ -257,6 +257,14 @@ impl Simulation {
         ))
     }
 
+    /// Node indices (f, 4) of the contact faces of structure `name` (same order as
+    /// `structure_face_pressure`), for writing them as quads.
+    fn structure_contact_faces<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let f = self.world.structure_contact_faces(name).map_err(value_err)?;
+        let n = f.len();
+        PyArray1::from_vec(py, f.iter().flat_map(|q| q.iter().map(|&k| k as i64)).collect()).reshape([n, 4])
+    }
+
     /// Contact faces of structure `name`: (face centres (f, 3), current areas (f), normal
     /// contact force per face (f), N; pressure = force / area).
     #[allow(clippy::type_complexity)]

@@ -9,8 +9,10 @@ stroke of 0.2 B with damping off; every chunk the door force, ρ = P_m/(γH), Δ
 and wall forces are written to ``grc.csv``.
 
 The container walls (μ = 0.05) and the bases are rigid planes; the door is a rigid moving
-patch (``door = "rigid"``) with vertical step faces at its edges so that no particle can slip
-under a base. A quasi-2D slab mode (``slab_layers``) makes the box periodic along y.
+patch (``door = "rigid"``) or an explicit FE steel plate (``door = "fe"``: hexahedra of about
+``door_element_size``, sub-cycled, particle-to-face penalty contact on its top face; the
+bottom face is driven in z), with vertical step faces at its edges so that no particle can
+slip under a base. A quasi-2D slab mode (``slab_layers``) makes the box periodic along y.
 
 References: Xiong H, Qiu Y, Shi X et al. (2024) Acta Geotech 19:2419–2443 ("the seed");
 Terzaghi K (1943) Theoretical soil mechanics.
@@ -63,17 +65,21 @@ def build(case: Case) -> Built:
     walls = [
         _plane("base_left", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[0.0, xc - B / 2]),
         _plane("base_right", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[xc + B / 2, L]),
-        _plane("door", [0, 0, 0], [0, 0, 1], mu_d, u=[1, 0, 0], ur=[xc - B / 2, xc + B / 2]),
         # vertical faces of the step between the bases and the lowered door
         _plane("step_left", [xc - B / 2, 0, 0], [1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
         _plane("step_right", [xc + B / 2, 0, 0], [-1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
         _plane("wall_xmin", [0, 0, 0], [1, 0, 0], mu_w),
         _plane("wall_xmax", [L, 0, 0], [-1, 0, 0], mu_w),
     ]
+    fe = sc.door == "fe"
+    if not fe:
+        walls.insert(2, _plane("door", [0, 0, 0], [0, 0, 1], mu_d, u=[1, 0, 0], ur=[xc - B / 2, xc + B / 2]))
     if not g["slab"]:
         walls += [_plane("wall_ymin", [0, 0, 0], [0, 1, 0], mu_w), _plane("wall_ymax", [0, W, 0], [0, -1, 0], mu_w)]
     world = world_config(case, walls, domain=((0.0, 0.0, -depth - s), (L, W, 2 * H + 0.1)),
                          periodic_y=(0.0, W) if g["slab"] else None)
+    if fe:
+        world["structures"] = [fe_door(sc, xc, B, W)]
     speed = sc.door_speed * sc.time_scale
     ramp = sc.ramp_time
     stages = [
@@ -92,13 +98,24 @@ def build(case: Case) -> Built:
     def on_stage_start(sim, stage: str) -> None:
         if stage == STAGE_II:
             t0 = sim.time
-            sim.set_wall_motion("door", [[t0, 0.0, 0.0, 0.0], [t0 + ramp, 0.0, 0.0, -speed]])
+            if fe:
+                sim.set_structure_motion("door", [[t0, 0.0], [t0 + ramp, -speed]])
+            else:
+                sim.set_wall_motion("door", [[t0, 0.0, 0.0, 0.0], [t0 + ramp, 0.0, 0.0, -speed]])
+
+    def door_force(sim) -> float:
+        # force of the soil on the door (N, downward positive)
+        return sim.structure_force("door")[0] if fe else -sim.wall_forces()["door"][2]
+
+    def door_uz(sim) -> float:
+        # door displacement (m): the rigid patch, or the driven bottom face of the FE plate
+        return door_bottom_uz(sim) if fe else sim.wall_displacement("door")[2]
 
     def measure(sim) -> dict:
         f = sim.wall_forces()
-        door = -f["door"][2]
+        door = door_force(sim)
         return {"door_force_N": door, "door_pressure_Pa": door / area, "rho": door / area / gamma_h(sim),
-                "delta_mm": -1000.0 * sim.wall_displacement("door")[2],
+                "delta_mm": -1000.0 * door_uz(sim),
                 "base_left_N": -f["base_left"][2], "base_right_N": -f["base_right"][2]}
 
     def grc_row(sim, stage: str, row: dict) -> dict | None:
@@ -121,8 +138,8 @@ def build(case: Case) -> Built:
     meso_ids = meso_particles(x, xc, B, H) if case.material.type == "h3d" else None
 
     def snapshot_extra(sim) -> dict:
-        d = {"delta_mm": -1000.0 * sim.wall_displacement("door")[2], "Delta": -sim.wall_displacement("door")[2] / B,
-             **_bottom_faces(sim, s, L, W, xc, B)}
+        uz = door_uz(sim)
+        d = {"delta_mm": -1000.0 * uz, "Delta": -uz / B, **_bottom_faces(sim, s, L, W, xc, B, fe)}
         if meso_ids is not None:
             phi, sn, st = sim.meso_stress(list(meso_ids))
             d.update({"meso_particles": np.asarray(meso_ids), "meso_phi": np.asarray(phi),
@@ -160,9 +177,38 @@ def _plane(name, point, normal, mu, u=None, ur=None) -> dict:
     return d
 
 
-def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float) -> dict:
+def fe_door(sc, xc: float, B: float, W: float) -> dict:
+    """The serde ``StructureSpec`` of the FE door: a plate B × W × thickness, top face at
+    z = 0, elements of about ``door_element_size``; bottom face held in x, y and driven in z
+    by a velocity curve (zero until stage II sets it); contact on the top face only (the step
+    faces of the bases are rigid planes at the plate's sides)."""
+    t, h = sc.door_thickness, sc.door_element_size
+    div = [max(1, round(B / h)), max(1, round(W / h)), max(1, round(t / h))]
+    return {
+        "structure": {
+            "name": "door",
+            "mesh": {"type": "box", "origin": [xc - B / 2, 0.0, -t], "size": [B, W, t], "divisions": div},
+            "material": {"young": sc.door_young, "poisson": sc.door_poisson, "density": sc.door_density},
+            "supports": [{"node_set": "bottom", "dofs": ["x", "y"]}],
+            "motions": [{"node_set": "bottom", "dofs": ["z"], "kind": "velocity", "curve": [[0.0, 0.0]]}],
+            "contact_faces": ["top"],
+        },
+        "friction": sc.door_friction,
+    }
+
+
+def door_bottom_uz(sim) -> float:
+    """Mean z displacement of the bottom nodes of the FE door (the driven face)."""
+    x, _, u, _ = sim.structure_mesh("door")
+    z0 = x[:, 2] - u[:, 2]
+    bottom = z0 <= z0.min() + 1e-9
+    return float(u[bottom, 2].mean())
+
+
+def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float, fe: bool = False) -> dict:
     """Contact forces of the particles on the bottom binned into s × s pseudo-faces
-    (face_group 0 door, 1 left base, 2 right base), for the pressure maps."""
+    (face_group 0 door, 1 left base, 2 right base), for the pressure maps. With the FE door
+    the door group is the FE plate's contact faces (centre, area, normal force per face)."""
     x = sim.field("position")
     f = sim.field("contact_force")
     nx, ny = max(1, round(L / s)), max(1, round(W / s))
@@ -174,8 +220,16 @@ def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float) -> dic
     cx, cy = np.meshgrid((np.arange(nx) + 0.5) * s, (np.arange(ny) + 0.5) * s, indexing="ij")
     grp = np.where(np.abs(cx - xc) <= B / 2, 0, np.where(cx < xc, 1, 2))
     centers = np.stack([cx.ravel(), cy.ravel(), np.zeros(cx.size)], axis=1)
-    return {"face_centers": centers, "face_area": np.full(cx.size, s * s), "face_force_n": fn.ravel(),
-            "face_group": grp.ravel()}
+    out = {"face_centers": centers, "face_area": np.full(cx.size, s * s), "face_force_n": fn.ravel(),
+           "face_group": grp.ravel()}
+    if fe:
+        keep = out["face_group"] != 0
+        c, a, f = sim.structure_face_pressure("door")
+        out = {"face_centers": np.concatenate([np.asarray(c), centers[keep]]),
+               "face_area": np.concatenate([np.asarray(a), out["face_area"][keep]]),
+               "face_force_n": np.concatenate([np.asarray(f), out["face_force_n"][keep]]),
+               "face_group": np.concatenate([np.zeros(len(a), int), out["face_group"][keep]])}
+    return out
 
 
 def trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim) -> dict:
