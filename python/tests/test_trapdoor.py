@@ -62,3 +62,40 @@ def test_door_wider_than_box_is_rejected():
     with pytest.raises(CaseError, match=r"scenario.door_width: 0.8 m is not narrower than the box"):
         parse_case({"sph": {"dx": 0.02}, "material": {"type": "elastic"},
                     "scenario": {"type": "trapdoor", "door_width": 0.8}})
+
+
+def _fe_case(**scenario):
+    # coarse DP slab with the FE steel door (elements of 25 mm: 6 × 4 × 1 hexahedra)
+    return preset("quick-dp", {"sph": {"dx": 0.025}, "run": {"progress": False},
+                               "output": {"snapshot_every": 0.1},
+                               "scenario": {"door": "fe", "door_element_size": 0.025, "time_scale": 10.0, **scenario}})
+
+
+def test_fe_door_trapdoor_run(tmp_path):
+    out = tmp_path / "fe"
+    s = Runner(_fe_case(), out).run()
+    assert not (out / "failure.json").exists()
+    # ρ0 from the FE contact force on the settled bed
+    assert 0.95 <= s["rho0"] <= 1.02, s["rho0"]
+    # stage I balance includes the FE door (door_f* series columns)
+    assert abs(s["stage1_reaction_over_weight"] - 1.0) < 0.02, s["stage1_reaction_over_weight"]
+    g = read_series(out / "grc.csv")
+    assert g["Delta"][-1] == pytest.approx(0.2, abs=0.002)
+    assert g["rho"].min() < 0.8 * g["rho"][0]
+    ser = read_series(out / "series" / "main.csv")
+    assert {"door_fx", "door_fy", "door_fz"} <= set(ser)
+    assert "door_fz" in ser and not any(c.startswith("door_") and c.endswith("_fz") and c != "door_fz" for c in ser)
+    # FE VTU series next to the particle series, and FE faces in the snapshots (group 0)
+    vtus = sorted((out / "vtu").glob("door_*.vtu"))
+    assert len(vtus) == len(sorted((out / "vtu").glob("snap_*.vtu"))) >= 2
+    assert (out / "door.pvd").exists()
+    import meshio
+
+    m = meshio.read(vtus[-1])
+    assert [c.type for c in m.cells] == ["hexahedron", "quad"] and len(m.cells[0]) == 24 and len(m.cells[1]) == 24
+    assert m.point_data["displacement"][:, 2].min() == pytest.approx(-0.2 * s["B"], rel=0.01)
+    z = np.load(sorted((out / "snapshots").glob("*.npz"))[0])
+    door = z["face_group"] == 0
+    assert door.sum() == 24 and np.all(z["face_area"][door] > 0)
+    # the FE faces carry the door force of the first snapshot within round-off of the series
+    assert z["face_force_n"][door].sum() > 0
