@@ -24,6 +24,11 @@ use crate::math::{Sym3, Vec3};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
+/// Contact faces of a structure: (centres, current areas, normal force per face).
+pub type FaceForces = (Vec<Vec3>, Vec<f64>, Vec<f64>);
+/// A structure's mesh for output: (current positions, connectivity, displacements, element stresses).
+pub type MeshOutput = (Vec<Vec3>, Vec<[usize; 8]>, Vec<Vec3>, Vec<Sym3>);
+
 /// One structure with its contact against the particles.
 #[derive(Clone, Debug)]
 pub struct StructureBody {
@@ -147,7 +152,7 @@ impl World {
     }
 
     /// Contact master faces of `name`: (centres, current areas, normal force per face).
-    pub fn structure_face_forces(&self, name: &str) -> Result<(Vec<Vec3>, Vec<f64>, Vec<f64>), String> {
+    pub fn structure_face_forces(&self, name: &str) -> Result<FaceForces, String> {
         let b = &self.structures[self.structure_index(name)?];
         let x = b.structure.positions();
         let mut centers = Vec::with_capacity(b.contact.face_nodes.len());
@@ -167,7 +172,7 @@ impl World {
     }
 
     /// Mesh of `name`: (current node positions, connectivity, displacements, element stresses).
-    pub fn structure_mesh(&self, name: &str) -> Result<(Vec<Vec3>, Vec<[usize; 8]>, Vec<Vec3>, Vec<Sym3>), String> {
+    pub fn structure_mesh(&self, name: &str) -> Result<MeshOutput, String> {
         let b = &self.structures[self.structure_index(name)?];
         let s = &b.structure;
         let mut sig = vec![Sym3::ZERO; s.connectivity().len()];
