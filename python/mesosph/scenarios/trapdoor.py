@@ -99,7 +99,8 @@ def build(case: Case) -> Built:
         if stage == STAGE_II:
             t0 = sim.time
             if fe:
-                sim.set_structure_motion("door", [[t0, 0.0], [t0 + ramp, -speed]])
+                # (a curve needs strictly increasing times: no ramp = constant speed from t0)
+                sim.set_structure_motion("door", [[t0, 0.0], [t0 + ramp, -speed]] if ramp > 0 else [[t0, -speed]])
             else:
                 sim.set_wall_motion("door", [[t0, 0.0, 0.0, 0.0], [t0 + ramp, 0.0, 0.0, -speed]])
 
