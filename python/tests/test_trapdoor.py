@@ -83,8 +83,9 @@ def test_fe_door_trapdoor_run(tmp_path):
     assert g["Delta"][-1] == pytest.approx(0.2, abs=0.002)
     assert g["rho"].min() < 0.8 * g["rho"][0]
     ser = read_series(out / "series" / "main.csv")
+    # the FE door appears in the series like a wall (force of the soil on it, N)
     assert {"door_fx", "door_fy", "door_fz"} <= set(ser)
-    assert "door_fz" in ser and not any(c.startswith("door_") and c.endswith("_fz") and c != "door_fz" for c in ser)
+    assert -ser["door_fz"][-1] == pytest.approx(g["door_force_N"][-1], rel=0.05)
     # FE VTU series next to the particle series, and FE faces in the snapshots (group 0)
     vtus = sorted((out / "vtu").glob("door_*.vtu"))
     assert len(vtus) == len(sorted((out / "vtu").glob("snap_*.vtu"))) >= 2
