@@ -100,3 +100,18 @@ def test_fe_door_trapdoor_run(tmp_path):
     assert door.sum() == 24 and np.all(z["face_area"][door] > 0)
     # the FE faces carry the door force of the first snapshot within round-off of the series
     assert z["face_force_n"][door].sum() > 0
+
+
+def test_fe_door_stage_two_resume_gives_same_grc(tmp_path):
+    case = preset("quick-dp", {"sph": {"dx": 0.025}, "run": {"progress": False},
+                               "output": {"snapshot_every": 0.1, "checkpoint_every_chunks": 5},
+                               "scenario": {"door": "fe", "door_element_size": 0.025, "time_scale": 10.0}})
+    Runner(case, tmp_path / "a").run()
+    stages = read_series(tmp_path / "a" / "series" / "main.csv")["stage"]
+    first_loading = int(np.nonzero(stages == "loading")[0][0])
+    r = Runner(case, tmp_path / "b")
+    # stop inside stage II, between checkpoints (the FE door state comes from the checkpoint)
+    assert r.run(max_chunks=first_loading + 7) is None
+    assert json.loads((tmp_path / "b" / "checkpoint" / "latest.json").read_text())["state"]["stage_index"] == 1
+    resume(tmp_path / "b", progress=False)
+    assert (tmp_path / "a" / "grc.csv").read_text() == (tmp_path / "b" / "grc.csv").read_text()

@@ -204,3 +204,22 @@ fn bad_structure_config_names_the_key_path() {
     v["structures"][0]["mu"] = 0.5.into();
     assert!(WorldConfig::from_json(&v.to_string()).unwrap_err().0.contains("unknown field `mu`"));
 }
+
+/// Checkpoints carry the configuration as JSON (the run-time door curve included), so every
+/// f64 must survive print → parse exactly (serde_json `float_roundtrip`; without it 18 394 of
+/// these 200 000 values came back one ulp off and the FE-door restart of the Python runner
+/// drifted in the last digits).
+#[test]
+fn config_floats_survive_the_json_round_trip() {
+    let mut bad = 0;
+    let mut z: u64 = 0x9E3779B97F4A7C15;
+    for i in 0..200_000 {
+        z ^= z << 13;
+        z ^= z >> 7;
+        z ^= z << 17;
+        let x = (z >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi((i % 9) as i32 - 4);
+        let y: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+        bad += (x != y) as usize;
+    }
+    assert_eq!(bad, 0, "{bad} of 200000 values changed in the JSON round trip");
+}
