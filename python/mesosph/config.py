@@ -258,6 +258,8 @@ class TrapdoorScenario(Strict):
     door_young: Positive = 210e9
     door_poisson: Annotated[float, _range(-1.0, 0.5, lo_open=True, hi_open=True)] = 0.3
     door_density: Positive = 7850.0
+    #: FE door in rigid-body mode (moves as one body: no element work, no sub-steps)
+    door_fe_rigid: bool = False
     wall_friction: NonNegative = 0.05
     base_friction: NonNegative = 0.5
     door_friction: NonNegative = 0.5

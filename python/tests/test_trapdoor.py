@@ -115,3 +115,11 @@ def test_fe_door_stage_two_resume_gives_same_grc(tmp_path):
     assert json.loads((tmp_path / "b" / "checkpoint" / "latest.json").read_text())["state"]["stage_index"] == 1
     resume(tmp_path / "b", progress=False)
     assert (tmp_path / "a" / "grc.csv").read_text() == (tmp_path / "b" / "grc.csv").read_text()
+
+
+def test_fe_door_rigid_mode_matches_the_elastic_plate(tmp_path):
+    a = Runner(_fe_case(), tmp_path / "a").run()
+    b = Runner(_fe_case(door_fe_rigid=True), tmp_path / "b").run()
+    assert 0.95 <= b["rho0"] <= 1.02
+    assert b["rho0"] == pytest.approx(a["rho0"], rel=1e-3)
+    assert b["rho_final"] == pytest.approx(a["rho_final"], rel=0.02)

@@ -190,6 +190,7 @@ def fe_door(sc, xc: float, B: float, W: float) -> dict:
             "name": "door",
             "mesh": {"type": "box", "origin": [xc - B / 2, 0.0, -t], "size": [B, W, t], "divisions": div},
             "material": {"young": sc.door_young, "poisson": sc.door_poisson, "density": sc.door_density},
+            "rigid": sc.door_fe_rigid,
             "supports": [{"node_set": "bottom", "dofs": ["x", "y"]}],
             "motions": [{"node_set": "bottom", "dofs": ["z"], "kind": "velocity", "curve": [[0.0, 0.0]]}],
             "contact_faces": ["top"],
