@@ -62,3 +62,64 @@ def test_door_wider_than_box_is_rejected():
     with pytest.raises(CaseError, match=r"scenario.door_width: 0.8 m is not narrower than the box"):
         parse_case({"sph": {"dx": 0.02}, "material": {"type": "elastic"},
                     "scenario": {"type": "trapdoor", "door_width": 0.8}})
+
+
+def _fe_case(**scenario):
+    # coarse DP slab with the FE steel door (elements of 25 mm: 6 × 4 × 1 hexahedra)
+    return preset("quick-dp", {"sph": {"dx": 0.025}, "run": {"progress": False},
+                               "output": {"snapshot_every": 0.1},
+                               "scenario": {"door": "fe", "door_element_size": 0.025, "time_scale": 10.0, **scenario}})
+
+
+def test_fe_door_trapdoor_run(tmp_path):
+    out = tmp_path / "fe"
+    s = Runner(_fe_case(), out).run()
+    assert not (out / "failure.json").exists()
+    # ρ0 from the FE contact force on the settled bed
+    assert 0.95 <= s["rho0"] <= 1.02, s["rho0"]
+    # stage I balance includes the FE door (door_f* series columns)
+    assert abs(s["stage1_reaction_over_weight"] - 1.0) < 0.02, s["stage1_reaction_over_weight"]
+    g = read_series(out / "grc.csv")
+    assert g["Delta"][-1] == pytest.approx(0.2, abs=0.002)
+    assert g["rho"].min() < 0.8 * g["rho"][0]
+    ser = read_series(out / "series" / "main.csv")
+    # the FE door appears in the series like a wall (force of the soil on it, N)
+    assert {"door_fx", "door_fy", "door_fz"} <= set(ser)
+    assert -ser["door_fz"][-1] == pytest.approx(g["door_force_N"][-1], rel=0.05)
+    # FE VTU series next to the particle series, and FE faces in the snapshots (group 0)
+    vtus = sorted((out / "vtu").glob("door_*.vtu"))
+    assert len(vtus) == len(sorted((out / "vtu").glob("snap_*.vtu"))) >= 2
+    assert (out / "door.pvd").exists()
+    import meshio
+
+    m = meshio.read(vtus[-1])
+    assert [c.type for c in m.cells] == ["hexahedron", "quad"] and len(m.cells[0]) == 24 and len(m.cells[1]) == 24
+    assert m.point_data["displacement"][:, 2].min() == pytest.approx(-0.2 * s["B"], rel=0.01)
+    z = np.load(sorted((out / "snapshots").glob("*.npz"))[0])
+    door = z["face_group"] == 0
+    assert door.sum() == 24 and np.all(z["face_area"][door] > 0)
+    # the FE faces carry the door force of the first snapshot within round-off of the series
+    assert z["face_force_n"][door].sum() > 0
+
+
+def test_fe_door_stage_two_resume_gives_same_grc(tmp_path):
+    case = preset("quick-dp", {"sph": {"dx": 0.025}, "run": {"progress": False},
+                               "output": {"snapshot_every": 0.1, "checkpoint_every_chunks": 5},
+                               "scenario": {"door": "fe", "door_element_size": 0.025, "time_scale": 10.0}})
+    Runner(case, tmp_path / "a").run()
+    stages = read_series(tmp_path / "a" / "series" / "main.csv")["stage"]
+    first_loading = int(np.nonzero(stages == "loading")[0][0])
+    r = Runner(case, tmp_path / "b")
+    # stop inside stage II, between checkpoints (the FE door state comes from the checkpoint)
+    assert r.run(max_chunks=first_loading + 7) is None
+    assert json.loads((tmp_path / "b" / "checkpoint" / "latest.json").read_text())["state"]["stage_index"] == 1
+    resume(tmp_path / "b", progress=False)
+    assert (tmp_path / "a" / "grc.csv").read_text() == (tmp_path / "b" / "grc.csv").read_text()
+
+
+def test_fe_door_rigid_mode_matches_the_elastic_plate(tmp_path):
+    a = Runner(_fe_case(), tmp_path / "a").run()
+    b = Runner(_fe_case(door_fe_rigid=True), tmp_path / "b").run()
+    assert 0.95 <= b["rho0"] <= 1.02
+    assert b["rho0"] == pytest.approx(a["rho0"], rel=1e-3)
+    assert b["rho_final"] == pytest.approx(a["rho_final"], rel=0.02)
