@@ -123,3 +123,22 @@ def test_fe_door_rigid_mode_matches_the_elastic_plate(tmp_path):
     assert 0.95 <= b["rho0"] <= 1.02
     assert b["rho0"] == pytest.approx(a["rho0"], rel=1e-3)
     assert b["rho_final"] == pytest.approx(a["rho_final"], rel=0.02)
+
+
+def test_report_of_the_quick_run_has_every_figure(quick_run):
+    # issue 3: the report of the quick preset's run folder is generated and checked for every figure
+    from mesosph.post.report import make_report
+
+    out, s = quick_run
+    html = make_report(out)
+    figs = sorted((out / "figures").glob("*.png"))
+    names = {f.stem for f in figs}
+    for required in ("grc", "deformation", "settlement_profiles", "esp", "pressure_maps", "base_pressure_x",
+                     "sigma_z_maps", "sigma_z_profiles", "plastic_zones", "meso_polar_sn", "meso_polar_st",
+                     "meso_surface_sn", "meso_surface_st"):
+        assert required in names, required
+        assert (out / "figures" / f"{required}.pdf").exists()
+    text = html.read_text()
+    assert text.count("data:image/png;base64,") >= len(figs)
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["pattern"] in ("trapezoid", "triangle", "equal settlement")
