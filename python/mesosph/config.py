@@ -378,16 +378,20 @@ def parse_case(data: dict[str, Any]) -> Case:
     return case
 
 
+def read_toml(path: str | Path, what: str = "case", error: type[Exception] = CaseError) -> dict:
+    """Read a TOML file into a dict; a missing file or bad TOML raises ``error`` naming the file."""
+    p = Path(path)
+    if not p.is_file():
+        raise error(f"{p}: no such {what} file")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{p}: not valid TOML: {e}") from None
+
+
 def load_case(path: str | Path) -> Case:
     """Read and validate a TOML case file; raises :class:`CaseError`."""
-    p = Path(path)
-    if not p.exists():
-        raise CaseError(f"{p}: no such case file")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise CaseError(f"{p}: not valid TOML: {e}") from None
-    return parse_case(data)
+    return parse_case(read_toml(path))
 
 
 def case_to_dict(case: Case) -> dict:

@@ -18,7 +18,6 @@ the virgin state; p in Pa).
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -55,13 +54,9 @@ def parse_element_case(data: dict) -> ElementTestCase:
 
 
 def load_element_case(path: str | Path) -> ElementTestCase:
-    p = Path(path)
-    if not p.exists():
-        raise CaseError(f"{p}: no such case file")
-    try:
-        return parse_element_case(tomllib.loads(p.read_text()))
-    except tomllib.TOMLDecodeError as e:
-        raise CaseError(f"{p}: not valid TOML: {e}") from None
+    from .config import read_toml
+
+    return parse_element_case(read_toml(path))
 
 
 def element_test(case: ElementTestCase | dict | str | Path, out: str | Path | None = None) -> dict[str, np.ndarray]:

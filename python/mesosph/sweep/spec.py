@@ -217,11 +217,7 @@ def parse_sweep(data: dict, here: str | Path = ".") -> Sweep:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read, expand and validate a SWEEP.toml (a relative ``base`` is relative to it)."""
+    from ..config import read_toml
+
     p = Path(path)
-    if not p.is_file():
-        raise SweepError(f"{p}: no such sweep file")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise SweepError(f"{p}: not valid TOML: {e}") from None
-    return parse_sweep(data, p.parent)
+    return parse_sweep(read_toml(p, "sweep", SweepError), p.parent)
