@@ -41,6 +41,9 @@ PRESETS: dict[str, dict] = {
     "seed-pn18850": _trapdoor("trapdoor-pn18850", 0.0119),
     "seed-pn27202": _trapdoor("trapdoor-pn27202", 0.0105),
     "seed-pn46240": _trapdoor("trapdoor-pn46240", 0.0088),
+    # the quasi-2D slab (4 spacings, periodic in y) at the seed's spacing and door speed: the
+    # slab-against-3D comparison of docs/trapdoor.md (against seed-pn27202)
+    "slab-pn27202": _trapdoor("trapdoor-pn27202-slab", 0.0105, slab_layers=4),
     # H/B = 1–4 at the production spacing s = 10.5 mm (over 100,000 particles for H/B = 4)
     "hb1": _trapdoor("trapdoor-hb1", 0.0105, 1.0),
     "hb2": _trapdoor("trapdoor-hb2", 0.0105, 2.0),

@@ -228,6 +228,21 @@ impl World {
         }
     }
 
+    /// A registered field (see [`Particles::field`]) flattened particle-major. On periodic axes the
+    /// displacement is the minimum image of x − x_ref, so a particle that crossed the period shows
+    /// its true motion (exact while |u| is below half the period).
+    pub fn field(&self, name: &str) -> Option<(usize, Vec<f64>)> {
+        let (nc, mut data) = self.particles.field(name, self.material.diag_names())?;
+        let per = self.periodic();
+        if name == "displacement" && !per.is_none() {
+            for u in data.chunks_exact_mut(3) {
+                let d = per.min_image(Vec3::new(u[0], u[1], u[2]));
+                u.copy_from_slice(&d.0);
+            }
+        }
+        Some((nc, data))
+    }
+
     /// Reset the displacement reference (start of a new stage).
     pub fn reset_displacement(&mut self) {
         self.particles.reset_displacement();

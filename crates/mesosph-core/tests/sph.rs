@@ -333,3 +333,31 @@ fn h3d_column_settles_and_carries_its_weight() {
     assert!(err < 0.05);
     assert!(k > 0.3 && k < 0.8, "K = {k}");
 }
+
+#[test]
+fn periodic_displacement_is_unwrapped() {
+    // A periodic block (x and y) translating rigidly at v = (0.3, −0.2, 0) m/s without gravity:
+    // no strain, so every particle's displacement must be v·t exactly, also for the particles
+    // that crossed the period (before the fix they showed v·t − L).
+    let dx = 0.01;
+    let n = 4;
+    let mut cfg = config(elastic(1600.0, 20e6, 0.3), dx, vec![], [0.0; 3]);
+    cfg.sph.periodic_x = Some([0.0, n as f64 * dx]);
+    cfg.sph.periodic_y = Some([0.0, n as f64 * dx]);
+    let mut w = World::new(cfg, init(lattice(n, n, n, dx), dx)).unwrap();
+    let vel = Vec3::new(0.3, -0.2, 0.0);
+    for v in &mut w.particles.v {
+        *v = vel;
+    }
+    while w.time < 0.05 {
+        w.step().unwrap();
+    }
+    let (nc, u) = w.field("displacement").unwrap();
+    assert_eq!(nc, 3);
+    let wrapped = w.particles.x.iter().zip(&w.particles.x_ref).filter(|(x, r)| (x.0[0] - r.0[0]).abs() > 0.5 * n as f64 * dx).count();
+    assert!(wrapped > 0, "no particle crossed the period; the test would not test anything");
+    let want = vel * w.time;
+    let err = u.chunks_exact(3).map(|d| (0..3).map(|k| (d[k] - want.0[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+    eprintln!("periodic displacement: {wrapped} particles crossed, worst error {err:.2e} m of |u| = {:.4} m", want.norm());
+    assert!(err < 1e-9, "unwrapped displacement error {err}");
+}

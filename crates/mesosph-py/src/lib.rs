@@ -141,8 +141,7 @@ impl Simulation {
     fn field<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (nc, data) = self
             .world
-            .particles
-            .field(name, self.world.material.diag_names())
+            .field(name)
             .ok_or_else(|| value_err(format!("unknown field '{name}'; known: {:?}", self.field_names())))?;
         let n = self.world.particles.len();
         PyArray1::from_vec(py, data).reshape([n, nc])
