@@ -56,7 +56,8 @@ def run_peer(script: Path) -> float | None:
 
 def bench_trapdoor(threads: int, preset_name: str = "seed-pn27202", warmup: int = 3, timed: int = 20) -> dict:
     """Steps of the H/B = 1 seed resolution (27,202 particles, 3D-H (8, 4, 4)) and the projected
-    wall time of the whole run (stage I at its maximum duration + stage II)."""
+    wall time of the whole run: stage II plus stage I at its maximum duration (the bound) and at its
+    minimum duration (what a bed that settles quickly takes, e.g. the seed cases)."""
     case = preset(preset_name)
     b = build(case)
     t0 = time.perf_counter()
@@ -68,6 +69,7 @@ def bench_trapdoor(threads: int, preset_name: str = "seed-pn27202", warmup: int 
     sim.advance(timed)
     el = time.perf_counter() - t0
     sim_time = sum(s.duration for s in b.stages)
+    sim_time_min = sum(s.until.min_time if s.until is not None and s.until.min_time else s.duration for s in b.stages)
     steps = sim_time / sim.dt
     per_step = el / timed
     return {
@@ -75,6 +77,8 @@ def bench_trapdoor(threads: int, preset_name: str = "seed-pn27202", warmup: int 
         "particle_steps_per_s": sim.n_particles * timed / el,
         "frame_updates_per_s": sim.n_particles * timed * _frames(case) / el if _frames(case) else None,
         "projected_steps": steps, "projected_wall_time_h": steps * per_step / 3600.0, "setup_s": setup,
+        "projected_steps_min": sim_time_min / sim.dt,
+        "projected_wall_time_min_h": sim_time_min / sim.dt * per_step / 3600.0,
         "timers_s": dict(sim.timers()),
     }
 

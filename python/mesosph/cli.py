@@ -83,12 +83,13 @@ def cmd_bench(args) -> int:
     results = {}
     if args.what == "trapdoor":
         for t in args.threads:
-            r = bench_trapdoor(t)
+            r = bench_trapdoor(t, args.preset or "seed-pn27202")
             results[t] = r
             fu = f", {r['frame_updates_per_s']:.3g} frame-updates/s" if r["frame_updates_per_s"] else ""
             print(f"mesosph trapdoor {r['case']} N={r['n_particles']} threads={r['threads']}: {r['particle_steps_per_s']:.4g} "
-                  f"particle-steps/s{fu}; dt = {r['dt']:.3g} s, {r['projected_steps']:.3g} steps, projected whole run "
-                  f"{r['projected_wall_time_h']:.2f} h")
+                  f"particle-steps/s{fu}; dt = {r['dt']:.3g} s, {r['projected_steps_min']:.3g}–{r['projected_steps']:.3g} steps, "
+                  f"projected whole run {r['projected_wall_time_min_h']:.2f}–{r['projected_wall_time_h']:.2f} h "
+                  "(stage I at its minimum–maximum duration)")
             print("  stage costs (s): " + ", ".join(f"{k} {v:.3f}" for k, v in r["timers_s"].items()))
         if args.out:
             Path(args.out).write_text(json.dumps({str(k): v for k, v in results.items()}, indent=2))
@@ -192,6 +193,7 @@ def main(argv=None) -> int:
     b.add_argument("what", nargs="?", default="block", choices=["block", "trapdoor"])
     b.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     b.add_argument("--n", type=int, default=37, help="particles per block edge")
+    b.add_argument("--preset", help="trapdoor preset to bench (default seed-pn27202; e.g. hb2)")
     b.add_argument("--peer", help="path of ../shared/peer/run.sh to measure PySPH in the same run")
     b.add_argument("--out", help="write the figures as JSON")
     b.set_defaults(func=cmd_bench)
