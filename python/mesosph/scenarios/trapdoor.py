@@ -234,6 +234,10 @@ def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float, fe: bo
     return out
 
 
+#: the quasi-static criterion: E_k below 1 % of the released potential energy, judged from Δ = 1 %
+QS_LIMIT, QS_FROM_DELTA = 0.01, 0.01
+
+
 def trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim) -> dict:
     """ρ0, ρmin, Δ at ρmin, ρfinal, λrec = (ρf − ρm)/(Δf − Δm), the stage-I balance and the
     quasi-static check (max E_k over the potential energy released)."""
@@ -247,8 +251,14 @@ def trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim) -> dict:
     rf, df = float(rho[-1]), float(D[-1])
     lam = (rf - rho[im]) / (df - D[im]) if df > D[im] else 0.0
     ek, ep = g["kinetic_energy"], g["potential_energy"]
+    # quasi-static check: E_k over the potential energy released since the start of loading (the work
+    # gravity did). At the very start both vanish (E_k ~ ½Mv², released ~ Mgδ, so the ratio ~ v²/(2gδ)),
+    # so the criterion (< 1 %) is judged from Δ = 1 % on; the largest ratio overall is kept as well.
     released = np.maximum(ep[0] - ep, 0.0)
-    qs = float(np.max(np.where(released > 0, ek / np.maximum(released, 1e-300), 0.0)[1:])) if len(ek) > 1 else 0.0
+    ratio = np.where(released > 0, ek / np.maximum(released, 1e-300), 0.0)
+    qs = float(np.max(ratio[1:])) if len(ek) > 1 else 0.0
+    late = D >= QS_FROM_DELTA
+    qs_late = float(np.max(ratio[late])) if np.any(late) else None
     # stage-I balance: base + door + wall reactions against the weight
     ser = read_series(run_dir / "series" / "main.csv")
     i_end = int(np.nonzero(ser["stage"] == STAGE_I)[0][-1]) if np.any(ser["stage"] == STAGE_I) else 0
@@ -257,6 +267,8 @@ def trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim) -> dict:
         "rho0": float(rho[i0]), "rho_min": float(rho[im]), "Delta_at_min": float(D[im]), "rho_final": rf,
         "Delta_final": df, "lambda_rec": float(lam), "stage1_reaction_over_weight": float(fz / weight),
         "quasi_static_ke_over_released_pe": qs,
+        "quasi_static_ke_over_released_pe_from_1pct": qs_late,
+        "quasi_static": None if qs_late is None else bool(qs_late < QS_LIMIT),
     })
     below = np.nonzero(rho < 0.8)[0]
     out["Delta_rho_below_0p8"] = float(D[below[0]]) if len(below) else None
