@@ -64,6 +64,19 @@ def test_grid_and_runs_expand_to_named_validated_cases(root):
     assert [r.name for r in ex.runs] == NAMES and ex.runs[0].case["sph"]["dx"] == 0.025
 
 
+def test_labelled_runs_name_their_folders(root):
+    s = parse_sweep({**GRID, "runs": [{"label": "soft", "material.poisson": 0.2}, {"material.poisson": 0.25}]})
+    names = [r.name for r in s.runs]
+    assert names[0] == "soft__height=0.5__young=1e+07" and names[4] == "poisson=0.25__height=0.5__young=1e+07"
+    assert s.keys == ["material.poisson", "scenario.height", "material.young"]
+    assert s.runs[0].case["material"]["poisson"] == 0.2 and "label" not in s.runs[0].case
+    assert s.runs[0].case["run"]["name"] == "soft__height=0.5__young=1e+07"
+    with pytest.raises(SweepError, match=r"runs\[0\]\.label"):
+        parse_sweep({**GRID, "runs": [{"label": "a/b", "material.poisson": 0.2}]})
+    with pytest.raises(SweepError, match="appears twice"):
+        parse_sweep({**GRID, "runs": [{"label": "x", "material.poisson": 0.2}, {"label": "x", "material.poisson": 0.3}]})
+
+
 def test_invalid_combination_is_rejected_before_anything_runs(tmp_path, capsys):
     bad = copy.deepcopy(GRID)
     bad["grid"]["material.young"] = [2e7, -5.0]

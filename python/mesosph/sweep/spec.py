@@ -7,6 +7,7 @@
     "scenario.height" = [0.5, 1.0]
     "material.young" = [1e7, 2e7]
     [[runs]]                          # explicit override tables (each combined with the grid)
+    label = "soft"                    # optional folder name of this run (default: its parameters)
     "material.poisson" = 0.2
 
 Every combination is validated with :func:`mesosph.config.parse_case` before anything runs;
@@ -28,6 +29,8 @@ from typing import Any
 from ..config import CaseError, case_to_dict, parse_case
 
 ALLOWED_KEYS = ("base", "grid", "runs")
+#: the key of a [[runs]] table that names its folder instead of its parameters
+LABEL = "label"
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+=-]+")
 MAX_NAME = 120
 
@@ -145,7 +148,13 @@ def _grid(table: Any) -> dict[str, list]:
 def _runs(value: Any) -> list[dict[str, Any]]:
     if not isinstance(value, list) or not all(isinstance(r, dict) for r in value):
         raise SweepError("runs: must be an array of tables ([[runs]])")
-    return [flatten(r) for r in value]
+    out = []
+    for i, r in enumerate(value):
+        label = r.get(LABEL)
+        if label is not None and (not isinstance(label, str) or not _UNSAFE.sub("", label) or _UNSAFE.search(label)):
+            raise SweepError(f"runs[{i}].{LABEL}: {label!r} must be a folder name of A–Z a–z 0–9 . _ + = -")
+        out.append(flatten({k: v for k, v in r.items() if k != LABEL}) | ({LABEL: label} if label else {}))
+    return out
 
 
 def _base(value: Any, here: Path) -> dict:
@@ -163,7 +172,8 @@ def _base(value: Any, here: Path) -> dict:
 
 
 def combinations(data: dict) -> list[dict[str, Any]]:
-    """Override sets of a sweep table: each explicit run × each grid point, in a stable order."""
+    """Override sets of a sweep table: each explicit run × each grid point, in a stable order
+    (a run's ``label``, if any, is kept under that key)."""
     grid = _grid(data.get("grid", {}))
     runs = _runs(data.get("runs", [{}])) or [{}]
     points = [dict(zip(grid, vals)) for vals in itertools.product(*grid.values())]
@@ -189,11 +199,17 @@ def parse_sweep(data: dict, here: str | Path = ".") -> Sweep:
         raise SweepError("base: required (a [base] case table or base = \"case.toml\")")
     base = _base(data["base"], Path(here))
     combos = combinations(data)
-    keys = list(dict.fromkeys(k for c in combos for k in c))
+    keys = list(dict.fromkeys(k for c in combos for k in c if k != LABEL))
     labels = _labels(keys)
+    grid_keys = set(_grid(data.get("grid", {})))
     runs, errors, seen = [], [], {}
     for params in combos:
-        name = run_name(params, labels)
+        label = params.pop(LABEL, None)
+        if label:
+            grid_part = {k: v for k, v in params.items() if k in grid_keys}
+            name = label + ("__" + run_name(grid_part, labels) if grid_part else "")
+        else:
+            name = run_name(params, labels)
         desc = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "the base case"
         if name in seen:
             raise SweepError(f"run '{name}' ({desc}) appears twice in the sweep")
