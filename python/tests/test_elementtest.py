@@ -78,3 +78,15 @@ def test_bad_h3d_parameters_are_rejected(key, value, msg):
     with pytest.raises(CaseError, match=None) as e:
         parse_element_case(d)
     assert msg in str(e.value), str(e.value)
+
+
+def test_peak_friction_angle_of_reference_curve_r2():
+    # sin φ = 3M/(6 + M) with M the peak q/p of the reference curve R2 over εa ≤ 10 %
+    from mesosph.elementtest import peak_friction_angle
+
+    ref = np.loadtxt(shared_dir() / "validation" / "3dh" / "ref_R2.csv", delimiter=",", skiprows=1)
+    m = ref[:, 1].max()
+    want = np.degrees(np.arcsin(3 * m / (6 + m)))
+    c = case("R2")
+    got = peak_friction_angle(c["material"], c["test"]["p0"])
+    assert got == pytest.approx(want, abs=0.3), (got, want)

@@ -142,6 +142,11 @@ def test_report_of_the_quick_run_has_every_figure(quick_run):
     assert text.count("data:image/png;base64,") >= len(figs)
     summ = json.loads((out / "summary.json").read_text())
     assert summ["pattern"] in ("trapezoid", "triangle", "equal settlement")
+    # the Terzaghi lines use the run's own macroscopic friction angle: the 3D-H triaxial peak at
+    # γH/2 ≈ 1.2 kPa, 48.2° in docs/calibration.md (not φg = 30°)
+    post = json.loads((out / "post.json").read_text())
+    assert summ["phi_macro_deg"] == pytest.approx(48.2, abs=0.5)
+    assert post["terzaghi"]["phi_deg"] == summ["phi_macro_deg"]
 
 
 @pytest.mark.parametrize("speed, ok", [(0.015, True), (0.03, False)])

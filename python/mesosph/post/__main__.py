@@ -16,7 +16,8 @@ def options_parser() -> argparse.ArgumentParser:
     p.add_argument("--undisturbed", type=float, default=d.undisturbed_threshold, help="undisturbed: Uz/δz ≤ this")
     p.add_argument("--offset", type=float, default=d.profile_offset_B, help="II–II distance from I–I, in B")
     p.add_argument("--distortion", type=float, default=d.distortion_limit, help="ESP limit of ΔU/S")
-    p.add_argument("--phi", type=float, default=d.phi_deg, help="friction angle of the Terzaghi curves (deg)")
+    p.add_argument("--phi", type=float, default=d.phi_deg,
+                   help="friction angle of the Terzaghi curves (deg; default: the run's phi_macro_deg, else 30)")
     p.add_argument("--dpi", type=int, default=d.figure_dpi)
     return p
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .fields import deformation_pattern, equal_settlement
 from .grc import GrcMetrics, grc_metrics, k0_jaky, terzaghi_rho
-from .options import PostOptions
+from .options import PostOptions, for_run
 from .pressure import base_peak, bottom_pressure, door_force
 from .rundir import Run
 from .states import FINAL, key_states, map_states
@@ -92,6 +92,7 @@ def histories(run: Run, options: PostOptions = PostOptions()) -> dict[str, np.nd
 
 def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> RunAnalysis:
     """Compute every number the report shows."""
+    options = for_run(options, run.summary)
     metrics = grc_metrics(run.grc["Delta"], run.grc["rho"], smooth)
     key = key_states(run, metrics, options)
     maps = map_states(run, metrics, options)
@@ -101,8 +102,8 @@ def analyse(run: Run, options: PostOptions = PostOptions(), smooth: int = 1) -> 
     for k, v in histories(run, options).items():
         setattr(res, k, v)
     hb = run.geometry.H / run.geometry.B
-    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
-    res.terzaghi = {"phi_deg": options.phi_deg, "K0": K0,
-                    "rho_K1": terzaghi_rho(hb, options.phi_deg, 1.0),
-                    "rho_K0": terzaghi_rho(hb, options.phi_deg, K0)}
+    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi)
+    res.terzaghi = {"phi_deg": options.phi, "K0": K0,
+                    "rho_K1": terzaghi_rho(hb, options.phi, 1.0),
+                    "rho_K0": terzaghi_rho(hb, options.phi, K0)}
     return res

@@ -13,7 +13,7 @@ import numpy as np
 from .fields import deformation_pattern
 from .figstyle import save_figure
 from .grc import grc_metrics
-from .options import PostOptions
+from .options import PostOptions, for_run
 from .plots import plot_grc_overlay, plot_rho_vs_depth
 from .rundir import Run, load_run
 
@@ -52,13 +52,14 @@ def compare(run_dirs, out_dir, options: PostOptions = PostOptions()) -> Path:
     runs = [load_run(d) for d in run_dirs]
     if not runs:
         raise ValueError("compare needs at least one run folder")
+    options = for_run(options, runs[0].summary)  # the first run's φ for the Terzaghi lines
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = [r.path.name for r in runs]
     if len(set(names)) < len(names):
         names = [str(r.path) for r in runs]
     curves = [(n, r.grc["Delta"], r.grc["rho"]) for n, r in zip(names, runs)]
-    fig = plot_grc_overlay(curves, options.phi_deg, [r.geometry.H / r.geometry.B for r in runs])
+    fig = plot_grc_overlay(curves, options.phi, [r.geometry.H / r.geometry.B for r in runs])
     formats = ("png",) + tuple(f for f in options.formats if f != "png")  # png is embedded
     paths = save_figure(fig, out_dir, "grc_compare", formats, options.figure_dpi)
     rows = [dict(run_row(r, options), run=n) for n, r in zip(names, runs)]

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+#: the Terzaghi friction angle when neither the options nor the run give one
+DEFAULT_PHI_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -26,8 +29,9 @@ class PostOptions:
     """Angular distortion ΔU/S below which settlement counts as equal (seed Eq. 18)."""
     esp_smooth: int = 1
     """Running mean (in height bins) of ΔU/S before locating Hc; > 1 for noisy particle data."""
-    phi_deg: float = 30.0
-    """Macroscopic friction angle for the Terzaghi reference curves."""
+    phi_deg: float | None = None
+    """Macroscopic friction angle for the Terzaghi reference curves (None: the run's
+    ``phi_macro_deg`` from summary.json, else :data:`DEFAULT_PHI_DEG`)."""
     K0: float | None = None
     """Lateral earth pressure coefficient for the second Terzaghi curve (None: Jaky 1 − sin φ)."""
     recovery_Delta: float | None = None
@@ -40,3 +44,17 @@ class PostOptions:
     esp_band_horgan_sarsby: tuple[float, float] = (1.545, 1.92)
     figure_dpi: int = 150
     formats: tuple[str, ...] = field(default=("png", "pdf"))
+
+    @property
+    def phi(self) -> float:
+        """The Terzaghi friction angle: ``phi_deg``, or :data:`DEFAULT_PHI_DEG` when unset."""
+        return DEFAULT_PHI_DEG if self.phi_deg is None else self.phi_deg
+
+
+def for_run(options: PostOptions, summary: dict) -> PostOptions:
+    """``options`` with ``phi_deg`` resolved: as given, else the run's measured macroscopic
+    friction angle (``phi_macro_deg`` of summary.json), else :data:`DEFAULT_PHI_DEG`."""
+    if options.phi_deg is not None:
+        return options
+    phi = summary.get("phi_macro_deg")
+    return replace(options, phi_deg=float(phi) if isinstance(phi, (int, float)) else DEFAULT_PHI_DEG)

@@ -29,11 +29,11 @@ def plot_grc(Delta: np.ndarray, rho: np.ndarray, metrics: GrcMetrics, geometry: 
     Delta, rho = stage_two(Delta, rho)
     ax.plot(100 * Delta, rho, color="k", lw=1.2, label=label)
     hb = geometry.H / geometry.B
-    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
+    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi)
     for K, ls, name in ((1.0, "--", "K = 1"), (K0, ":", f"K = K0 = {K0:.2f}")):
-        r = terzaghi_rho(hb, options.phi_deg, K)
+        r = terzaghi_rho(hb, options.phi, K)
         ax.axhline(r, color="tab:blue", ls=ls, lw=1.0,
-                   label=f"Terzaghi (1943), {name}, φ = {options.phi_deg:g}°: ρ = {r:.2f}")
+                   label=f"Terzaghi (1943), {name}, φ = {options.phi:g}°: ρ = {r:.2f}")
     if measured is not None:
         ax.plot(100 * np.asarray(measured["Delta"]), measured["rho"], "o", ms=3, mfc="none",
                 color="tab:gray", label=measured.get("label", "measured"))
@@ -181,10 +181,10 @@ def plot_rho_vs_depth(H_over_B: np.ndarray, rho_min: np.ndarray, rho_final: np.n
     fig = new_figure(5.0, 3.8)
     ax = fig.add_subplot()
     hb = np.linspace(0.25, max(4.5, float(np.max(H_over_B)) + 0.5), 200)
-    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi_deg)
-    ax.plot(hb, terzaghi_rho(hb, options.phi_deg, 1.0), "--", color="tab:blue",
-            label=f"Terzaghi (1943), K = 1, φ = {options.phi_deg:g}°")
-    ax.plot(hb, terzaghi_rho(hb, options.phi_deg, K0), ":", color="tab:blue", label=f"Terzaghi, K = K0 = {K0:.2f}")
+    K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi)
+    ax.plot(hb, terzaghi_rho(hb, options.phi, 1.0), "--", color="tab:blue",
+            label=f"Terzaghi (1943), K = 1, φ = {options.phi:g}°")
+    ax.plot(hb, terzaghi_rho(hb, options.phi, K0), ":", color="tab:blue", label=f"Terzaghi, K = K0 = {K0:.2f}")
     ax.plot(H_over_B, rho_min, "v", color="tab:red", ms=7, label="ρmin (simulation)")
     ax.plot(H_over_B, rho_final, "s", color="tab:green", ms=6, label="ρfinal (simulation)")
     ax.set_xlabel("normalized depth H/B (–)")

@@ -17,7 +17,7 @@ from .analysis import RunAnalysis, analyse
 from .fields import settlement_profiles
 from .figstyle import save_figure
 from .mesostress import particle_curves
-from .options import PostOptions
+from .options import PostOptions, for_run
 from .plastic import select_tracked
 from .pressure import bottom_pressure
 from .rundir import Run, RunFolderError, load_run, read_csv_columns
@@ -242,6 +242,7 @@ def make_report(run_dir: str | Path, options: PostOptions = PostOptions(), measu
     Returns the path of ``report.html``.
     """
     run = load_run(run_dir)
+    options = for_run(options, run.summary)
     res = analyse(run, options, smooth)
     measured = read_measured(measured_csv) if measured_csv else None
     entries, notes = build_figures(run, res, run.path / "figures", options, measured)

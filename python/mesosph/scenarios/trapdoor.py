@@ -129,7 +129,8 @@ def build(case: Case) -> Built:
                 "kinetic_energy": row["kinetic_energy"], "potential_energy": row["potential_energy"]}
 
     def finalize(sim, run_dir) -> dict:
-        return trapdoor_summary(run_dir, B, H, weight / (L * W * H), L, W, weight, sim)
+        gamma = weight / (L * W * H)
+        return {**trapdoor_summary(run_dir, B, H, gamma, L, W, weight, sim), **macro_friction(case, 0.5 * gamma * H)}
 
     b = Built(world, x, vol, stress, None, stages, measure, finalize,
               {"B": B, "H": H, "box_length": L, "box_width": W, "slab": g["slab"], "door_x": xc})
@@ -232,6 +233,21 @@ def _bottom_faces(sim, s: float, L: float, W: float, xc: float, B: float, fe: bo
                "face_force_n": np.concatenate([np.asarray(f), out["face_force_n"][keep]]),
                "face_group": np.concatenate([np.zeros(len(a), int), out["face_group"][keep]])}
     return out
+
+
+def macro_friction(case: Case, p_mid: float) -> dict:
+    """The soil's macroscopic friction angle for the Terzaghi comparison (``mesosph report``):
+    Drucker–Prager its φ; 3D-H the peak of a drained triaxial element test at the bed's
+    mid-depth stress p = γH/2 (the model is barotropic, docs/calibration.md)."""
+    mat = case.material
+    if mat.type == "drucker_prager":
+        return {"phi_macro_deg": float(mat.phi_deg), "phi_macro_basis": "material.phi_deg"}
+    if mat.type == "h3d":
+        from ..elementtest import peak_friction_angle
+
+        phi = peak_friction_angle(mat.model_dump(mode="json"), p_mid)
+        return {"phi_macro_deg": phi, "phi_macro_basis": f"3D-H drained triaxial peak at p = γH/2 = {p_mid:.0f} Pa"}
+    return {}
 
 
 #: the quasi-static criterion: E_k below 1 % of the released potential energy, judged from Δ = 1 %
