@@ -48,6 +48,16 @@ def main() -> None:
             c = triaxial(m, 5e3)
             qp, ph, ea = peak(c)
             print(f"| {kappa} | {phig:g} | {kn:.3g} | {qp:.3f} | {ph:.1f} | {100 * ea:.1f} | {100 * c['eps_vol'][-1]:.2f} |")
+    print()
+    print("| φg (°) | p0 (kPa) | (q/p)max | φ_peak (°) | εa at peak (%) | φ at 15 % (°) | εv at 15 % (%) |")
+    print("|---|---|---|---|---|---|---|")
+    for phig in (5.0, 10.0, 20.0, 30.0):
+        for p0 in (2e3, 5e3):
+            c = triaxial(dict(CHOSEN, phi_g_deg=phig), p0, emax=0.15)
+            qp, ph, ea = peak(c)
+            m = c["q_over_p"][-1]
+            print(f"| {phig:g} | {p0 / 1e3:g} | {qp:.3f} | {ph:.1f} | {100 * ea:.1f} | "
+                  f"{np.degrees(np.arcsin(3 * m / (6 + m))):.1f} | {100 * c['eps_vol'][-1]:.2f} |")
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     print()
     print("| p0 (kPa) | κ = kn/(p0 D) | (q/p)max | φ_peak (°) | εa at peak (%) |")
