@@ -16,22 +16,13 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from mesosph import element_test
-from mesosph.post.grc import terzaghi_rho
-
-
-def phi_peak(material: dict, p0: float) -> float:
-    """Peak friction angle (°) of a drained triaxial compression test from p0: sin φ = 3M/(6 + M)."""
-    c = element_test({"material": material,
-                      "test": {"type": "triaxial", "p0": p0, "max_axial_strain": 0.10, "strain_step": 2e-5}})
-    m = float(np.max(c["q_over_p"]))
-    return math.degrees(math.asin(3.0 * m / (6.0 + m)))
+from mesosph.elementtest import peak_friction_angle
+from mesosph.post.grc import k0_jaky, terzaghi_rho
 
 
 def series_rows(sweep_dir: Path) -> list[dict]:
@@ -45,8 +36,9 @@ def series_rows(sweep_dir: Path) -> list[dict]:
         mat = case["material"]
         hb = float(case["scenario"]["h_over_b"])
         p_mid = 0.5 * float(s["gamma"]) * float(s["H"])  # the settled bed's mid-depth stress
-        phi = phi_peak(mat, p_mid)
-        k0 = 1.0 - math.sin(math.radians(phi))
+        # the run's φ_macro (summary.json, the same element test); measured here for older runs
+        phi = float(s["phi_macro_deg"]) if "phi_macro_deg" in s else peak_friction_angle(mat, p_mid)
+        k0 = k0_jaky(phi)
         rows.append({
             "H_over_B": hb, "phi_g_deg": float(mat["phi_g_deg"]), "p_mid_kPa": p_mid / 1e3, "phi_peak_deg": phi,
             "rho0": float(s["rho0"]), "rho_min": float(s["rho_min"]), "Delta_at_min": float(s["Delta_at_min"]),

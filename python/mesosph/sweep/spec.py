@@ -151,7 +151,7 @@ def _runs(value: Any) -> list[dict[str, Any]]:
     out = []
     for i, r in enumerate(value):
         label = r.get(LABEL)
-        if label is not None and (not isinstance(label, str) or not _UNSAFE.sub("", label) or _UNSAFE.search(label)):
+        if label is not None and (not isinstance(label, str) or not label or _UNSAFE.search(label)):
             raise SweepError(f"runs[{i}].{LABEL}: {label!r} must be a folder name of A–Z a–z 0–9 . _ + = -")
         out.append(flatten({k: v for k, v in r.items() if k != LABEL}) | ({LABEL: label} if label else {}))
     return out
