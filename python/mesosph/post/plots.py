@@ -33,7 +33,7 @@ def plot_grc(Delta: np.ndarray, rho: np.ndarray, metrics: GrcMetrics, geometry: 
     for K, ls, name in ((1.0, "--", "K = 1"), (K0, ":", f"K = K0 = {K0:.2f}")):
         r = terzaghi_rho(hb, options.phi, K)
         ax.axhline(r, color="tab:blue", ls=ls, lw=1.0,
-                   label=f"Terzaghi (1943), {name}, φ = {options.phi:g}°: ρ = {r:.2f}")
+                   label=f"Terzaghi (1943), {name}, φ = {options.phi:.1f}°: ρ = {r:.2f}")
     if measured is not None:
         ax.plot(100 * np.asarray(measured["Delta"]), measured["rho"], "o", ms=3, mfc="none",
                 color="tab:gray", label=measured.get("label", "measured"))
@@ -183,7 +183,7 @@ def plot_rho_vs_depth(H_over_B: np.ndarray, rho_min: np.ndarray, rho_final: np.n
     hb = np.linspace(0.25, max(4.5, float(np.max(H_over_B)) + 0.5), 200)
     K0 = options.K0 if options.K0 is not None else k0_jaky(options.phi)
     ax.plot(hb, terzaghi_rho(hb, options.phi, 1.0), "--", color="tab:blue",
-            label=f"Terzaghi (1943), K = 1, φ = {options.phi:g}°")
+            label=f"Terzaghi (1943), K = 1, φ = {options.phi:.1f}°")
     ax.plot(hb, terzaghi_rho(hb, options.phi, K0), ":", color="tab:blue", label=f"Terzaghi, K = K0 = {K0:.2f}")
     ax.plot(H_over_B, rho_min, "v", color="tab:red", ms=7, label="ρmin (simulation)")
     ax.plot(H_over_B, rho_final, "s", color="tab:green", ms=6, label="ρfinal (simulation)")
