@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from mesosph import element_test
+from mesosph.elementtest import friction_angle
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the chosen soil (κ = 1000 at p = 5 kPa with D = 1 mm)
@@ -30,7 +31,7 @@ def peak(c: dict) -> tuple[float, float, float]:
     qp = c["q_over_p"]
     i = int(np.argmax(qp))
     m = qp[i]
-    return m, float(np.degrees(np.arcsin(3 * m / (6 + m)))), float(c["eps_axial"][i])
+    return m, friction_angle(m), float(c["eps_axial"][i])
 
 
 def main() -> None:
@@ -57,7 +58,7 @@ def main() -> None:
             qp, ph, ea = peak(c)
             m = c["q_over_p"][-1]
             print(f"| {phig:g} | {p0 / 1e3:g} | {qp:.3f} | {ph:.1f} | {100 * ea:.1f} | "
-                  f"{np.degrees(np.arcsin(3 * m / (6 + m))):.1f} | {100 * c['eps_vol'][-1]:.2f} |")
+                  f"{friction_angle(m):.1f} | {100 * c['eps_vol'][-1]:.2f} |")
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     print()
     print("| p0 (kPa) | κ = kn/(p0 D) | (q/p)max | φ_peak (°) | εa at peak (%) |")

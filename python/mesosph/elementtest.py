@@ -85,13 +85,17 @@ def element_test(case: ElementTestCase | dict | str | Path, out: str | Path | No
     return curve
 
 
+def friction_angle(m: float) -> float:
+    """Mohr–Coulomb friction angle (°) of a triaxial-compression stress ratio M = q/p: sin φ = 3M/(6 + M)."""
+    return float(np.degrees(np.arcsin(3.0 * m / (6.0 + m))))
+
+
 def peak_friction_angle(material: dict, p0: float, max_axial_strain: float = 0.10) -> float:
     """Peak friction angle (°) of a drained triaxial compression test from p0 (Pa):
     sin φ = 3M/(6 + M) with M = (q/p)max."""
     c = element_test({"material": material, "test": {"type": "triaxial", "p0": p0,
                                                      "max_axial_strain": max_axial_strain, "strain_step": 2e-5}})
-    m = float(np.max(c["q_over_p"]))
-    return float(np.degrees(np.arcsin(3.0 * m / (6.0 + m))))
+    return friction_angle(float(np.max(c["q_over_p"])))
 
 
 def plot_curve(curve: dict, path: Path, title: str = "", reference: dict | None = None) -> None:
