@@ -196,6 +196,10 @@ def cmd_calibrate(args) -> int:
             continue
         d = res[stage]
         print(f"{stage.replace('_', ' ')}:")
+        if d.get("global_search"):
+            g = d["global_search"]
+            best = ", ".join(f"{k} = {v:.4g}" for k, v in g["best"].items())
+            print(f"  global stage: {g['evaluations']} parameter sets, best cost {g['best_cost']:.4g} at {best}")
         for k, p in d["parameters"].items():
             se = p.get("std_error")
             print(f"  {k} = {p['fitted']:.6g}" + (f" ± {se:.3g}" if se is not None else "") + f"  (start {p['start']:.6g})")

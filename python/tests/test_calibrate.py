@@ -84,6 +84,49 @@ def test_round_trip_drucker_prager_and_the_output_files(tmp_path):
         assert c["rms_q_over_p"] < 0.02 and c["rms_eps_vol"] < 0.002
 
 
+def test_the_global_stage_finds_the_deeper_of_two_minima():
+    """Differential evolution over the bounds, started in the shallow basin of a misfit with two
+    minima (0.5 at (−2, −2), 0 at (2, 2)): the start is the population's first member, every
+    generation is one batch, and the best candidate is in the deep basin — where least squares
+    from the start stays in the shallow one."""
+    from scipy.optimize import least_squares
+
+    from mesosph.calibrate.search import evolve
+    from mesosph.calibrate.spec import Param
+
+    def misfit(u):
+        x, y = u
+        return min((x - 2) ** 2 + (y - 2) ** 2, 0.5 + (x + 2) ** 2 + (y + 2) ** 2)
+
+    params = [Param("x", -4.0, 4.0, False, -2.0), Param("y", -4.0, 4.0, False, -2.0)]
+    batches = []
+
+    def evaluate(us):
+        batches.append([np.array(u) for u in us])
+        return [misfit(u) for u in us]
+
+    evolve(params, evaluate, population=16, generations=20, seed=0)
+    assert np.allclose(batches[0][0], [-2.0, -2.0]) and len(batches) == 21
+    assert all(len(b) == 16 for b in batches)
+    best = min((misfit(u), tuple(u)) for b in batches for u in b)
+    assert best[0] < 0.01 and np.allclose(best[1], [2.0, 2.0], atol=0.1)
+    local = least_squares(lambda u: [np.sqrt(misfit(u))], [-1.9, -1.9], bounds=([-4, -4], [4, 4]))
+    assert np.allclose(local.x, [-2.0, -2.0], atol=0.05)
+
+
+def test_round_trip_drucker_prager_with_the_global_stage(tmp_path):
+    """``fit.global_search``: the population over the bounds, then least squares from its best;
+    the same three parameters come back within 3 % and fit.json says what the stage did."""
+    start = dict(DP_TRUE, young=14e6, phi_deg=24.0, psi_deg=12.0)
+    fit = _round_trip(tmp_path, DP_TRUE, start, {"young": [1e5, 1e9], "phi_deg": [10, 50], "psi_deg": [0, 30]},
+                      DP_TESTS, diff_step=0.02, global_search=True, population=12, generations=4)
+    _assert_identified(fit, DP_TRUE, start, ["young", "phi_deg", "psi_deg"])
+    g = fit["global_search"]
+    assert g["evaluations"] == 12 * 5 and g["population"] == 12
+    # least squares starts from the stage's best and only lowers the misfit
+    assert fit["misfit"]["cost"] <= g["best_cost"] + 1e-12 < fit["misfit"]["start_cost"]
+
+
 def test_a_parameter_the_data_do_not_see_is_reported(tmp_path):
     data = noisy_element_data(DP_TRUE, DP_TESTS[:1], tmp_path / "data", noise=0.0)
     res = calibrate({"material": dict(DP_TRUE, density=2000.0),

@@ -116,6 +116,10 @@ class Problem:
         return np.concatenate([f * self.wq * (q - c.q_over_p) / self.scales.q_over_p,
                                f * self.wv * (v - c.eps_vol) / self.scales.eps_vol])
 
+    def costs(self, us: list[np.ndarray]) -> list[float]:
+        """r·r of several parameter sets, one parallel batch (the global stage's evaluations)."""
+        return [float(r @ r) for r in self._batch(us)]
+
     def _batch(self, us: list[np.ndarray]) -> list[np.ndarray]:
         """Residual vectors of several parameter sets: every (set, curve) test on the pool."""
         jobs = [[self.pool.submit(model_curve, self.material(u), c.test) for c in self.curves] for u in us]
@@ -182,6 +186,8 @@ class FitResult:
     status: int
     message: str
     threads: int
+    #: what the global stage did (None without ``fit.global_search``)
+    search: dict | None = None
     models: list[dict | None] = field(default_factory=list, repr=False)
 
     def as_json(self) -> dict:
@@ -200,6 +206,7 @@ class FitResult:
             "threads": self.threads,
             "optimiser": {"method": "scipy.optimize.least_squares (trf)", "status": self.status,
                           "message": self.message},
+            "global_search": self.search,
         }
 
 
@@ -271,6 +278,21 @@ def curve_report(prob: Problem, models: list[dict | None]) -> list[dict]:
     return out
 
 
+def global_stage(prob: Problem, cal: Calibration) -> tuple[np.ndarray, dict]:
+    """Differential evolution over the bounds (``search.evolve``); returns its best candidate
+    and what it did (for fit.json)."""
+    from .search import evolve
+
+    n0, f = prob.evaluations, cal.fit
+    pop = f.population or 8 * len(prob.params)
+    message = evolve(prob.params, prob.costs, pop, f.generations, f.seed)
+    cost, u = prob.best
+    return np.array(u), {"method": "scipy.optimize.differential_evolution (updating='deferred', batch map)",
+                         "population": pop, "generations": f.generations, "seed": f.seed,
+                         "evaluations": prob.evaluations - n0, "best_cost": 0.5 * cost,
+                         "best": prob.values(u), "message": message}
+
+
 def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress: bool = True) -> FitResult:
     """Fit the free parameters of ``cal`` to its measured curves (see the module docstring)."""
     from scipy.optimize import least_squares
@@ -278,11 +300,16 @@ def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress:
     from .progress import FitProgress
 
     t0 = time.perf_counter()
-    with FitProgress(progress, cal.fit.max_evaluations, "element-test fit") as bar:
+    f = cal.fit
+    budget = f.max_evaluations + ((f.population or 8 * len(cal.params)) * (f.generations + 1) if f.global_search else 0)
+    search = None
+    with FitProgress(progress, budget, "element-test fit") as bar:
         prob = Problem(cal, threads, progress=bar.update)
         try:
             u0 = prob.start()
             lo, hi = prob.bounds()
+            if cal.fit.global_search:
+                u0, search = global_stage(prob, cal)
             # least_squares wants a start strictly inside the bounds
             u0 = np.clip(u0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
             res = least_squares(prob.residuals, u0, jac=prob.jacobian, bounds=(lo, hi), method="trf",
@@ -301,4 +328,4 @@ def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress:
                      rms=float(np.sqrt(r @ r / r.size)), std_error=std, correlation=corr.tolist(),
                      curves=curve_report(prob, models), warnings=warnings, evaluations=evaluations,
                      wall_time_s=time.perf_counter() - t0, status=int(res.status), message=str(res.message),
-                     threads=prob.threads, models=models)
+                     threads=prob.threads, search=search, models=models)

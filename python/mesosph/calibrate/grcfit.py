@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 import time
 from contextlib import ExitStack
 from dataclasses import dataclass
@@ -30,6 +29,7 @@ from typing import Callable
 import numpy as np
 
 from ..outputs import atomic_write_json
+from .search import evolve
 from .spec import GrcTarget, Param, with_values
 
 #: misfit of a run that failed or whose GRC does not reach the target's last Δ
@@ -244,22 +244,10 @@ class GrcResult:
                 "best_runs": [{"run": f"{RUNS}/{e.key}", "params": e.values, "misfit": e.misfit} for e in self.best]}
 
 
-def initial_population(params: list[Param], size: int, seed: int) -> np.ndarray:
-    """A Latin hypercube over the bounds (internal coordinates), the start as its first member."""
-    from scipy.stats import qmc
-
-    lo, hi = np.array([p.internal_bounds for p in params]).T
-    pop = lo + qmc.LatinHypercube(d=len(params), rng=np.random.default_rng(seed)).random(size) * (hi - lo)
-    pop[0] = np.clip([p.to_internal(p.start) for p in params], lo, hi)
-    return pop
-
-
 def fit_grc(target: GrcTarget, out: Path, *, params: list[Param] | None = None, material: dict | None = None,
             runner: BatchRunner | None = None, scheduler: str | None = None, workers: int | None = None,
             progress: bool = True) -> GrcResult:
     """Fit the GRC of ``target`` (see the module docstring); ``runner`` replaces the Dask runs."""
-    from scipy.optimize import differential_evolution
-
     from .progress import FitProgress
 
     t0 = time.perf_counter()
@@ -268,22 +256,10 @@ def fit_grc(target: GrcTarget, out: Path, *, params: list[Param] | None = None, 
     spec = target.spec
     pop_size = min(spec.population or max(4, 5 * len(params)), spec.max_runs)
     generations = max(0, spec.max_runs // pop_size - 1)
-    init = initial_population(params, pop_size, spec.seed)
     with ExitStack() as stack, FitProgress(progress, pop_size * (generations + 1), "GRC fit", "runs") as bar:
         run = runner or dask_runner(stack, scheduler, workers, spec.threads_per_run)
         prob = GrcProblem(target, params, material, out, run, progress=bar.update)
-
-        def batch_map(_func, candidates):
-            return prob.evaluate([np.asarray(c, float) for c in candidates])
-
-        if generations == 0:
-            prob.evaluate(list(init))
-            message = "budget of one population: the best of the initial population"
-        else:
-            res = differential_evolution(lambda u: math.nan, [p.internal_bounds for p in params], init=init,
-                                         maxiter=generations, updating="deferred", workers=batch_map, polish=False,
-                                         rng=spec.seed, tol=0.0, atol=0.0)
-            message = str(res.message)
+        message = evolve(params, prob.evaluate, pop_size, generations, spec.seed)
     best = sorted(prob.log, key=lambda e: e.misfit)
     unique = list({e.key: e for e in best}.values())
     b = best[0]

@@ -74,7 +74,8 @@ class FitSpec(Strict):
     strain_range: Bounds | None = None
     #: robust loss of scipy.optimize.least_squares
     loss: Literal["linear", "soft_l1", "huber", "cauchy", "arctan"] = "linear"
-    #: budget of parameter sets evaluated (each = every curve once)
+    #: budget of parameter sets evaluated by least squares (each = every curve once); the global
+    #: stage's population × (generations + 1) come on top
     max_evaluations: Annotated[int, Field(ge=1, le=100000)] = 200
     #: data points per curve in the misfit (the data are resampled: 2/3 evenly, 1/3 log-spaced in strain)
     points: Annotated[int, Field(ge=3, le=10000)] = 60
@@ -86,6 +87,15 @@ class FitSpec(Strict):
     xtol: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 1.0e-6
     #: |correlation| above which two parameters are reported as not separately identifiable
     correlation_warning: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.95
+    #: a global stage before least squares: differential evolution over the bounds (the
+    #: least squares then starts from its best candidate, not from [material])
+    global_search: bool = False
+    #: candidates per generation of the global stage (default 8 × the free parameters)
+    population: Annotated[int, Field(ge=4, le=10000)] | None = None
+    #: generations of the global stage after its initial population
+    generations: Annotated[int, Field(ge=0, le=10000)] = 15
+    #: seed of the global stage's population and mutations
+    seed: int = 0
 
 
 class DataTest(Strict):
