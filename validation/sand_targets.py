@@ -2,17 +2,20 @@
 
 There is no laboratory data in this repository (the seed's own sand tests are not available).
 These curves are made up, plainly, from two classical relations, so that `mesosph calibrate` has
-something with the character of a dense quartz sand at 1–10 kPa to fit:
+something with the character of a dense quartz sand at 1–10 kPa to fit, and one curve at 100 kPa
+so that the fit does not extrapolate the critical-state line blindly to deeper beds:
 
 * **Strength: Bolton (1986)**, triaxial: φ_max − φ_cs = 3 I_R (degrees), with the relative
   dilatancy index I_R = I_D (Q − ln p') − R, Q = 10, R = 1, p' in kPa, capped at 4. A relative
-  density I_D = 0.5 and φ_cs = 32° give φ_max = 44.0°, 42.9°, 41.6°, 40.5° at 1, 2, 5, 10 kPa.
+  density I_D = 0.5 and φ_cs = 32° give φ_max = 44.0°, 42.9°, 41.6°, 40.5°, 37.1° at 1, 2, 5, 10,
+  100 kPa.
 * **Dilatancy: Rowe's stress–dilatancy** (triaxial compression): σ1/σ3 = K (1 + d), with
   K = tan²(45° + φ_cs/2) and d = −dεv/dεa (dilation positive), applied along the whole curve:
-  the sand contracts while σ1/σ3 < K and dilates above; at the peak d = 0.71 … 0.42, i.e. a
-  dilatancy angle ψ (sin ψ = d/(2 + d)) of 15.2° … 10.8°; d → 0 at the critical state.
+  the sand contracts while σ1/σ3 < K and dilates above; at the peak d = 0.71 … 0.42 (1–10 kPa),
+  i.e. a dilatancy angle ψ (sin ψ = d/(2 + d)) of 15.2° … 10.8° (6.2° at 100 kPa); d → 0 at the
+  critical state.
 * **Shape** (assumed): q/p rises as η_p [1 − (1 − εa/εp)³] to the peak at εp = 1.5 % (p/1 kPa)^0.4
-  (1.5, 2.0, 2.9, 3.8 %), then decays to M(φ_cs) as exp(−((εa − εp)/εs)^1.5), within 1 % of it
+  (1.5, 2.0, 2.9, 3.8, 9.5 %: 9.4 % on the curve's grid), then decays to M(φ_cs) as exp(−((εa − εp)/εs)^1.5), within 1 % of it
   at εa = 25 %: the critical state by 20–30 % axial strain.
 
 εv is counted from the start of shearing (compression positive), as a laboratory test reports it
@@ -30,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PRESSURES_KPA = (1.0, 2.0, 5.0, 10.0)
+PRESSURES_KPA = (1.0, 2.0, 5.0, 10.0, 100.0)
 PHI_CS = 32.0
 DENSITY_INDEX = 0.5
 EPS_MAX = 0.30

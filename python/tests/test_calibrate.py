@@ -206,19 +206,21 @@ def test_cli_reports_bad_input_with_exit_status_2(tmp_path, capsys):
 
 
 def test_the_sand_example_runs(tmp_path, root):
-    """examples/calibrate_sand.toml on two of its curves, at 5× its strain step and a budget of
-    one Jacobian (the whole fit is docs/calibration.md's): every output is written and the
-    misfit goes down."""
+    """examples/calibrate_sand.toml on two of its curves, at 2× its strain step, a global stage of
+    two generations of 6 and a budget of one Jacobian (the whole fit is docs/calibration.md's):
+    every output is written and the misfit goes down."""
     from mesosph.calibrate import load_calibration
 
     cal = load_calibration(root / "examples" / "calibrate_sand.toml")
-    assert len(cal.curves) == 4 and all(c.from_shear for c in cal.curves)
+    assert len(cal.curves) == 5 and all(c.from_shear for c in cal.curves) and cal.fit.global_search
     cal.curves = cal.curves[1:3]
     for c in cal.curves:
         c.test |= {"strain_step": 1e-4, "output_every": 8}
     cal.fit.max_evaluations = 7
+    cal.fit.population, cal.fit.generations = 6, 1
     res = calibrate(cal, tmp_path, progress=False)["element_fit"]
-    assert res["misfit"]["cost"] < res["misfit"]["start_cost"]
+    assert res["misfit"]["cost"] <= res["global_search"]["best_cost"] < res["misfit"]["start_cost"]
+    assert res["global_search"]["evaluations"] == 12
     assert {p.name for p in tmp_path.iterdir()} >= {"fit.json", "fit.png", "fit.pdf", "fitted.toml"}
     fitted = tomllib.loads((tmp_path / "fitted.toml").read_text())["material"]
     assert fitted["critical_state"]["e_gamma"] == 0.80 and fitted["quadrature"] == [8, 4, 4]
