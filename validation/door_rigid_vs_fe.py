@@ -2,7 +2,10 @@
 their GRCs over the stroke, filtered over the runs' window (docs/trapdoor.md "Characteristic
 states") and raw, on the rigid run's Δ samples.
 
-    python validation/door_rigid_vs_fe.py RIGID_RUN FE_RUN
+    python validation/door_rigid_vs_fe.py RIGID_RUN FE_RUN [--also RIGID_RUN2 ...]
+
+``--also``: further runs of the same bed (a rigid door with a perturbed ramp): the FE run is
+compared with each, and the rigid runs with one another (the run-to-run floor).
 
 The FE run: the quick preset with the FE steel door,
     python -c "import mesosph; mesosph.run_case(mesosph.preset('quick', {'scenario': {'door': 'fe'}}), 'runs/quick-fe')"
@@ -39,11 +42,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("rigid", type=Path)
     ap.add_argument("fe", type=Path)
+    ap.add_argument("--also", type=Path, nargs="*", default=[], help="more rigid runs of the same bed")
     a = ap.parse_args()
-    for start in (0.0, 0.005):
-        for name, v in differences(a.rigid, a.fe, start).items():
-            print(f"Δ ≥ {100 * start:.1f} %, {name}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max']:.2f} %, "
-                  f"mean {v['mean']:.4f}")
+    pairs = [(a.rigid, a.fe)] + [(r, a.fe) for r in a.also] + [(a.rigid, r) for r in a.also]
+    for r0, r1 in pairs:
+        print(f"{r0.name} vs {r1.name}")
+        for start in (0.0, 0.005):
+            for name, v in differences(r0, r1, start).items():
+                print(f"  Δ ≥ {100 * start:.1f} %, {name}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max']:.2f} %, "
+                      f"mean {v['mean']:.4f}")
 
 
 if __name__ == "__main__":
