@@ -127,6 +127,41 @@ def test_round_trip_drucker_prager_with_the_global_stage(tmp_path):
     assert fit["misfit"]["cost"] <= g["best_cost"] + 1e-12 < fit["misfit"]["start_cost"]
 
 
+def test_curves_of_samples_at_two_densities(tmp_path):
+    """``[[data]] material``: a dense (e_v = 0.60) and a loose (0.85) sample of the same sand at
+    5 kPa, each curve with its own void ratio; φ_cs, n_b and n_d come back within 3 % from a
+    start 30–50 % off. Fitted as one density (without the overrides) the same curves cannot be
+    followed: the misfit is many times larger."""
+    true = SAND_H3D
+    cs = true["critical_state"]
+    start = dict(true, critical_state=dict(cs, phi_cs_deg=22.0, n_b=3.0, n_d=8.5))
+    tests = [{"type": "triaxial", "p0": 5e3, "max_axial_strain": 0.25, "strain_step": 1e-4}] * 2
+    samples = [{"critical_state.void_ratio": 0.60}, {"critical_state.void_ratio": 0.85}]
+    data = noisy_element_data(true, tests, tmp_path / "data", noise=0.01, seed=5, samples=samples)
+    assert data[0]["material"] == samples[0]
+    bounds = {"critical_state.phi_cs_deg": [20, 40], "critical_state.n_b": [0.5, 12], "critical_state.n_d": [0.5, 12]}
+    fit = {"free": list(bounds), "bounds": bounds, "diff_step": 0.01}
+    calibrate({"material": start, "fit": fit, "data": data}, tmp_path / "two", progress=False)
+    two = json.loads((tmp_path / "two" / "fit.json").read_text())
+    _assert_identified(two, true, start, list(bounds))
+    for d in data:
+        d.pop("material")
+    calibrate({"material": start, "fit": fit, "data": data}, tmp_path / "one", progress=False)
+    one = json.loads((tmp_path / "one" / "fit.json").read_text())
+    assert one["misfit"]["cost"] > 10 * two["misfit"]["cost"]
+
+
+def test_a_curve_cannot_set_a_free_or_unknown_key(tmp_path):
+    data = noisy_element_data(DP_TRUE, DP_TESTS[:1], tmp_path / "data", noise=0.0)
+    fit = {"free": ["phi_deg"], "bounds": {"phi_deg": [20, 45]}}
+    for material, message in (({"phi_deg": 30.0}, "data[0].material.phi_deg: 'phi_deg' is a free parameter"),
+                              ({"psi": 3.0}, "data[0].material.psi: not a numeric parameter of a drucker_prager material (did you mean 'psi_deg'?)"),
+                              ({"psi_deg": -5.0}, "data[0].material.psi_deg: -5")):
+        with pytest.raises(CalibrationError) as e:
+            parse_calibration({"material": DP_TRUE, "fit": fit, "data": [dict(data[0], material=material)]})
+        assert message in str(e.value), str(e.value)
+
+
 def test_a_parameter_the_data_do_not_see_is_reported(tmp_path):
     data = noisy_element_data(DP_TRUE, DP_TESTS[:1], tmp_path / "data", noise=0.0)
     res = calibrate({"material": dict(DP_TRUE, density=2000.0),

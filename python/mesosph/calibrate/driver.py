@@ -39,7 +39,7 @@ def calibrate(source, out, *, threads: int | None = None, scheduler: str | None 
     if cal.curves:
         fit = fit_element_tests(cal, threads=threads, progress=progress)
         data = fit.as_json()
-        starts = [model_curve(cal.material, c.test) for c in cal.curves]
+        starts = [model_curve(c.material(cal.material), c.test) for c in cal.curves]
         data["files"] = [str(p) for p in element_figure(cal, fit.models, out, starts)]
         header = fit_header("element-test fit", fit.fitted, fit.std_error,
                             f"RMS scaled residual {fit.rms:.4g} over {len(cal.curves)} curves", cal.source)

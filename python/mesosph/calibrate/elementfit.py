@@ -122,7 +122,7 @@ class Problem:
 
     def _batch(self, us: list[np.ndarray]) -> list[np.ndarray]:
         """Residual vectors of several parameter sets: every (set, curve) test on the pool."""
-        jobs = [[self.pool.submit(model_curve, self.material(u), c.test) for c in self.curves] for u in us]
+        jobs = [[self.pool.submit(model_curve, c.material(self.material(u)), c.test) for c in self.curves] for u in us]
         out = []
         for u, row in zip(us, jobs):
             r = np.concatenate([self.curve_residual(c, f.result()) for c, f in zip(self.curves, row)])
@@ -163,7 +163,7 @@ class Problem:
 
     def model_curves(self, u: np.ndarray) -> list[dict | None]:
         m = self.material(u)
-        return list(self.pool.map(lambda c: model_curve(m, c.test), self.curves))
+        return list(self.pool.map(lambda c: model_curve(c.material(m), c.test), self.curves))
 
 
 @dataclass

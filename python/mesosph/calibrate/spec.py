@@ -119,6 +119,10 @@ class DataSpec(Strict):
     eps_vol_from: Literal["virgin", "shear"] = "virgin"
     #: legend label (default: the file name)
     label: str | None = None
+    #: key paths into [material] set for this curve only — what differs between the samples of
+    #: one sand, e.g. ``{ "critical_state.void_ratio" = 0.60 }`` for a denser sample; not a
+    #: free key
+    material: dict[str, float] = {}
 
 
 class TargetSpec(Strict):
@@ -187,6 +191,12 @@ class Curve:
     from_shear: bool = False
     #: every row of the file (for the figure)
     raw: dict = field(default_factory=dict)
+    #: key paths of [material] set for this curve only (``[[data]] material``)
+    overrides: dict = field(default_factory=dict)
+
+    def material(self, material: dict) -> dict:
+        """The material of this curve's sample: ``material`` with the curve's overrides."""
+        return with_values(material, self.overrides) if self.overrides else material
 
 
 @dataclass
@@ -400,7 +410,29 @@ def _curve(d: DataSpec, i: int, here: Path, fit: FitSpec) -> Curve:
     steps = test["max_axial_strain"] / test["strain_step"]
     test["output_every"] = max(1, int(steps // 400))
     return Curve(d.label or path.stem, path, test, grid, np.interp(grid, ea, cols["q_over_p"]),
-                 np.interp(grid, ea, cols["eps_vol"]), d.weight, d.eps_vol_from == "shear", raw=cols)
+                 np.interp(grid, ea, cols["eps_vol"]), d.weight, d.eps_vol_from == "shear", raw=cols,
+                 overrides=dict(d.material))
+
+
+def check_overrides(material: dict, d: DataSpec, i: int, free: list[str]) -> list[str]:
+    """Errors of a curve's ``material`` overrides: a key that is not a numeric parameter of the
+    material, a free key, a value outside the model's valid range."""
+    model = _MODELS.get(material.get("type"))
+    keys = numeric_keys(model) if model is not None else []
+    errors = []
+    for k, v in d.material.items():
+        where = f"data[{i}].material.{k}"
+        if k not in keys:
+            close = difflib.get_close_matches(k, keys, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            errors.append(f"{where}: not a numeric parameter of a {material.get('type')} material{hint}")
+        elif k in free:
+            errors.append(f"{where}: '{k}' is a free parameter (fit.free); a curve cannot set it")
+        elif "." in k and not isinstance(material.get(k.rsplit('.', 1)[0]), dict):
+            errors.append(f"{where}: the material has no [material.{k.rsplit('.', 1)[0]}] table")
+        elif (msg := _model_error(material, k, v)) is not None:
+            errors.append(f"{where}: {v:g} — {msg.split(': ', 1)[-1]}")
+    return errors
 
 
 def _validate(model: type[BaseModel], data: dict, root: type[BaseModel]):
@@ -428,6 +460,7 @@ def parse_calibration(data: dict, here: str | Path = ".", source: Path | None = 
     curves = []
     if spec.data and spec.fit is not None:
         for i, d in enumerate(spec.data):
+            errors += check_overrides(spec.material, d, i, spec.fit.free)
             try:
                 curves.append(_curve(d, i, here, spec.fit))
             except CalibrationError as e:
