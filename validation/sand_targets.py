@@ -18,9 +18,17 @@ so that the fit does not extrapolate the critical-state line blindly to deeper b
   (1.5, 2.0, 2.9, 3.8, 9.5 %: 9.4 % on the curve's grid), then decays to M(φ_cs) as exp(−((εa − εp)/εs)^1.5), within 1 % of it
   at εa = 25 %: the critical state by 20–30 % axial strain.
 
+Two more samples at 5 kPa, a dense and a looser one, give the fit the density dependence (how fast
+a state far from the critical one approaches it, n_d): their relative density from the void ratio
+at 5 kPa, I_D = (e_max − e)/(e_max − e_min), with e_max = 0.828 and e_min = 0.566 — an assumed
+sand, chosen so that the preset's e at 5 kPa (0.697) is I_D = 0.5 and Bolton's critical density at
+5 kPa (I_R = 0, I_D = 0.119) lies on the model's critical-state line (e_c = 0.797). e_v = 0.60
+(e = 0.597 at 5 kPa): I_D = 0.88 (I_R capped at 4, φ_max = 44.0°); e_v = 0.78 (e = 0.777):
+I_D = 0.20, φ_max = 33.9°. Their [[data]] tables set `material = { "critical_state.void_ratio" = … }`.
+
 εv is counted from the start of shearing (compression positive), as a laboratory test reports it
-(`eps_vol_from = "shear"` in the calibration file). Writes examples/calibrate_sand_<p>kPa.csv and
-prints the targets' table (docs/calibration.md).
+(`eps_vol_from = "shear"` in the calibration file). Writes examples/calibrate_sand_<p>kPa.csv,
+examples/calibrate_sand_5kPa_e<e_v>.csv and prints the targets' table (docs/calibration.md).
 
     python validation/sand_targets.py
 """
@@ -37,6 +45,16 @@ PRESSURES_KPA = (1.0, 2.0, 5.0, 10.0, 100.0)
 PHI_CS = 32.0
 DENSITY_INDEX = 0.5
 EPS_MAX = 0.30
+#: the assumed sand's density scale (see above) and the model's isotropic compression to 5 kPa
+E_MAX, E_MIN = 0.828, 0.566
+COMPRESSION_5KPA = 0.0035
+#: the void ratios e_v of the two extra samples at 5 kPa
+SAMPLES_EV = (0.60, 0.78)
+
+
+def density_index(e_v: float) -> float:
+    """I_D of a sample of stress-free void ratio e_v, at 5 kPa."""
+    return (E_MAX - (e_v - COMPRESSION_5KPA)) / (E_MAX - E_MIN)
 
 
 def m_of(phi_deg: float) -> float:
@@ -58,9 +76,9 @@ def rowe_dilatancy(eta: np.ndarray, phi_cs: float = PHI_CS) -> np.ndarray:
     return ratio / k - 1.0
 
 
-def target_curve(p_kpa: float, n: int = 301) -> dict[str, np.ndarray]:
+def target_curve(p_kpa: float, n: int = 301, density: float = DENSITY_INDEX) -> dict[str, np.ndarray]:
     ea = np.linspace(0.0, EPS_MAX, n)
-    eta_p, eta_cs = m_of(bolton_phi_max(p_kpa)), m_of(PHI_CS)
+    eta_p, eta_cs = m_of(bolton_phi_max(p_kpa, density)), m_of(PHI_CS)
     ep = 0.015 * p_kpa ** 0.4
     es = (0.25 - ep) / math.log(100.0) ** (1.0 / 1.5)
     eta = np.where(ea <= ep, eta_p * (1.0 - (1.0 - np.minimum(ea / ep, 1.0)) ** 3),
@@ -80,17 +98,19 @@ def main() -> None:
 
     print("| p0 (kPa) | φ_peak (°) | εa at peak (%) | ψ at peak (°) | φ at 30 % (°) | εv at 30 % (%) | εa with q/p within 1 % of M(φcs) (%) |")
     print("|---|---|---|---|---|---|---|")
-    for p in PRESSURES_KPA:
-        c = target_curve(p)
+    rows = [(f"{p:g}", target_curve(p), f"calibrate_sand_{p:g}kPa.csv") for p in PRESSURES_KPA]
+    rows += [(f"5, e_v {ev:.2f} (I_D {density_index(ev):.2f})", target_curve(5.0, density=density_index(ev)),
+              f"calibrate_sand_5kPa_e{round(100 * ev):03d}.csv") for ev in SAMPLES_EV]
+    for label, c, name in rows:
         i = int(np.argmax(c["q_over_p"]))
         d = float(rowe_dilatancy(np.array([c["q_over_p"][i]]))[0])
         close = np.abs(c["q_over_p"] / m_of(PHI_CS) - 1.0) < 0.01
         after = np.flatnonzero(~close)
         ea_cs = c["eps_axial"][after[-1] + 1] if after.size and after[-1] + 1 < close.size else c["eps_axial"][0]
-        print(f"| {p:g} | {friction(c['q_over_p'][i]):.1f} | {100 * c['eps_axial'][i]:.1f} | "
+        print(f"| {label} | {friction(c['q_over_p'][i]):.1f} | {100 * c['eps_axial'][i]:.1f} | "
               f"{math.degrees(math.asin(d / (2.0 + d))):.1f} | {friction(c['q_over_p'][-1]):.1f} | "
               f"{100 * c['eps_vol'][-1]:.2f} | {100 * ea_cs:.0f} |")
-        write_curve_csv(ROOT / "examples" / f"calibrate_sand_{p:g}kPa.csv", c)
+        write_curve_csv(ROOT / "examples" / name, c)
 
 
 if __name__ == "__main__":

@@ -50,8 +50,7 @@ run pn27202 seed-pn27202
 run hb2 hb2
 echo "$(date -u +%FT%TZ) study complete" >> "$log"
 # the tables of docs/trapdoor.md
-python validation/door_rigid_vs_fe.py "$out/quick" "$out/quick-fe" > "$out/door_rigid_vs_fe.txt"
-python validation/door_rigid_vs_fe.py "$out/quick" "$out/quick-ramp" > "$out/door_rigid_vs_ramp.txt"
+python validation/door_rigid_vs_fe.py "$out/quick" "$out/quick-fe" --also "$out/quick-ramp" > "$out/door_rigid_vs_fe.txt"
 python validation/trapdoor_series.py "$out/phig" --fig "$out/figures/phig" > "$out/phig_table.md"
 python validation/trapdoor_series.py "$out/quick" "$out/quick-fe" "$out/quick-dp" "$out/slab_hb" "$out/pn11550" "$out/pn27202" "$out/hb2" \
   --csv "$out/study_table.csv" > "$out/study_table.md"
