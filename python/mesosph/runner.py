@@ -32,6 +32,7 @@ from . import __version__
 from ._core import InstabilityError, Simulation
 from .config import Case, CaseError, case_to_dict, parse_case
 from .outputs import Series, atomic_write_bytes, atomic_write_json, atomic_write_text, write_fe_vtu, write_pvd, write_vtu
+from .runlock import RunLock
 from .scenarios import build
 
 
@@ -81,6 +82,7 @@ class Runner:
             case = parse_case(tomllib.loads((self.out / "case.resolved.toml").read_text()))
         elif (self.out / "meta.json").exists() and not force:
             raise CaseError(f"{self.out}: a run folder already exists; use --resume to continue it or --force to overwrite")
+        self._lock = RunLock.acquire(self.out)
         self.case = case
         self.threads = threads or case.run.threads
         self.progress = case.run.progress if progress is None else progress
@@ -283,6 +285,7 @@ class Runner:
             self.checkpoint()
         finally:
             bar.close()
+            self._lock.release()
         return self.summarize()
 
     def summarize(self) -> dict:

@@ -125,6 +125,31 @@ def test_existing_folder_is_not_overwritten(tmp_path):
         Runner(case, tmp_path / "a")
 
 
+def test_a_run_folder_in_use_by_another_process_is_refused_and_freed_by_its_death(tmp_path):
+    """A second writer of a live run folder stops before touching it, naming the holder's pid; a
+    holder killed with SIGKILL leaves no stale lock (the run then goes ahead)."""
+    from mesosph import CaseError
+
+    case = parse_case(COLUMN)
+    out = tmp_path / "a"
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from pathlib import Path; "
+                               "from mesosph.runlock import RunLock; lock = RunLock.acquire(Path(sys.argv[1])); "
+                               "print('locked', flush=True); time.sleep(60)", str(out)],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(CaseError, match=f"in use by another mesosph process \\(pid {holder.pid}\\)"):
+            Runner(case, out)
+        assert not (out / "meta.json").exists()
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    r = Runner(case, out)
+    r.run(max_chunks=1)
+    with pytest.raises(CaseError, match="already exists"):  # released at the end of run(): the next check speaks
+        Runner(case, out)
+
+
 def test_instability_stops_with_report_and_keeps_checkpoint(tmp_path):
     bad = {**COLUMN, "limits": {"max_speed": 1e-4}}  # the settling column exceeds it at once
     with pytest.raises(RunFailed, match="speed"):
