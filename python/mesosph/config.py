@@ -445,6 +445,12 @@ def _types_in(ann) -> list:
     return out
 
 
+def did_you_mean(key: str, keys: list[str]) -> str:
+    """' (did you mean 'KEY'?)' for the closest of ``keys``, or ''."""
+    close = difflib.get_close_matches(key, keys, n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
 def format_errors(err: ValidationError, root: type[BaseModel] = Case) -> str:
     """One line per problem: ``key.path: message``."""
     known = sorted(_all_field_names(root))
@@ -458,9 +464,7 @@ def format_errors(err: ValidationError, root: type[BaseModel] = Case) -> str:
         kind = e["type"]
         if kind == "extra_forbidden":
             key = loc[-1] if loc else "?"
-            close = difflib.get_close_matches(key, known, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            msg = f"unknown key{hint}"
+            msg = f"unknown key{did_you_mean(key, known)}"
         elif kind == "value_error":
             msg = str(e["ctx"]["error"])
         elif kind == "missing":

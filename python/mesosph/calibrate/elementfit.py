@@ -122,7 +122,8 @@ class Problem:
 
     def _batch(self, us: list[np.ndarray]) -> list[np.ndarray]:
         """Residual vectors of several parameter sets: every (set, curve) test on the pool."""
-        jobs = [[self.pool.submit(model_curve, c.material(self.material(u)), c.test) for c in self.curves] for u in us]
+        jobs = [[self.pool.submit(model_curve, c.material(m), c.test) for c in self.curves]
+                for m in map(self.material, us)]
         out = []
         for u, row in zip(us, jobs):
             r = np.concatenate([self.curve_residual(c, f.result()) for c, f in zip(self.curves, row)])
@@ -284,7 +285,7 @@ def global_stage(prob: Problem, cal: Calibration) -> tuple[np.ndarray, dict]:
     from .search import evolve
 
     n0, f = prob.evaluations, cal.fit
-    pop = f.population or 8 * len(prob.params)
+    pop = f.global_population(len(prob.params))
     message = evolve(prob.params, prob.costs, pop, f.generations, f.seed)
     cost, u = prob.best
     return np.array(u), {"method": "scipy.optimize.differential_evolution (updating='deferred', batch map)",
@@ -301,14 +302,14 @@ def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress:
 
     t0 = time.perf_counter()
     f = cal.fit
-    budget = f.max_evaluations + ((f.population or 8 * len(cal.params)) * (f.generations + 1) if f.global_search else 0)
+    budget = f.max_evaluations + (f.global_population(len(cal.params)) * (f.generations + 1) if f.global_search else 0)
     search = None
     with FitProgress(progress, budget, "element-test fit") as bar:
         prob = Problem(cal, threads, progress=bar.update)
         try:
             u0 = prob.start()
             lo, hi = prob.bounds()
-            if cal.fit.global_search:
+            if f.global_search:
                 u0, search = global_stage(prob, cal)
             # least_squares wants a start strictly inside the bounds
             u0 = np.clip(u0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))

@@ -29,7 +29,6 @@ missing``) before anything runs.
 from __future__ import annotations
 
 import copy
-import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -37,7 +36,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, Field, ValidationError
 
-from ..config import CaseError, H3d, DruckerPrager, Elastic, Positive, Strict, _range, _types_in, format_errors
+from ..config import CaseError, H3d, DruckerPrager, Elastic, Positive, Strict, _range, _types_in, did_you_mean, format_errors
 
 #: parameters fitted in log space unless ``fit.log`` says otherwise (stiffness-like, many decades)
 LOG_KEYS = frozenset({"kn", "kt", "young", "p_ref"})
@@ -96,6 +95,10 @@ class FitSpec(Strict):
     generations: Annotated[int, Field(ge=0, le=10000)] = 15
     #: seed of the global stage's population and mutations
     seed: int = 0
+
+    def global_population(self, n_free: int) -> int:
+        """Candidates per generation of the global stage."""
+        return self.population or 8 * n_free
 
 
 class DataTest(Strict):
@@ -288,9 +291,7 @@ def resolve_params(material: dict, free: list[str], bounds: dict, log: list[str]
     keys = numeric_keys(model)
     for i, k in enumerate(free):
         if k not in keys:
-            close = difflib.get_close_matches(k, keys, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            errors.append(f"{where}.free[{i}]: '{k}' is not a numeric parameter of a {mtype} material{hint}; "
+            errors.append(f"{where}.free[{i}]: '{k}' is not a numeric parameter of a {mtype} material{did_you_mean(k, keys)}; "
                           f"fittable: {', '.join(keys)}")
         elif free.index(k) != i:
             errors.append(f"{where}.free[{i}]: '{k}' is listed twice")
@@ -423,9 +424,7 @@ def check_overrides(material: dict, d: DataSpec, i: int, free: list[str]) -> lis
     for k, v in d.material.items():
         where = f"data[{i}].material.{k}"
         if k not in keys:
-            close = difflib.get_close_matches(k, keys, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            errors.append(f"{where}: not a numeric parameter of a {material.get('type')} material{hint}")
+            errors.append(f"{where}: not a numeric parameter of a {material.get('type')} material{did_you_mean(k, keys)}")
         elif k in free:
             errors.append(f"{where}: '{k}' is a free parameter (fit.free); a curve cannot set it")
         elif "." in k and not isinstance(material.get(k.rsplit('.', 1)[0]), dict):

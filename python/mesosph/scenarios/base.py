@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import Case, StageConfig
+from ..config import Case, DampingConfig, StageConfig, UntilConfig
 
 
 @dataclass
@@ -74,3 +74,35 @@ def world_config(case: Case, walls: list[dict], domain: tuple | None = None, per
 
 def stages_or_default(case: Case, default: list[StageConfig]) -> list[StageConfig]:
     return list(case.stages) if case.stages else default
+
+
+def plane(name, point, normal, mu, u=None, ur=None) -> dict:
+    """A rigid plane wall of the serde WorldConfig (Coulomb μ), optionally bounded to
+    ``ur`` = [lo, hi] along the in-plane axis ``u``."""
+    d = {"type": "plane", "name": name, "point": [float(v) for v in point], "normal": [float(v) for v in normal],
+         "friction": float(mu)}
+    if u is not None:
+        d["u_axis"] = [float(v) for v in u]
+        d["u_range"] = [float(v) for v in ur]
+    return d
+
+
+#: name of stage I of the two-stage scenarios (trapdoor, footing, retaining wall)
+STAGE_EQUILIBRIUM = "equilibrium"
+
+
+def equilibrium_then(sc, name: str, duration: float, damping: str = "kinetic") -> list[StageConfig]:
+    """Stage I (gravity equilibrium under ``damping`` until E_k/E_p < ``sc.equilibrium_ke_ratio``,
+    after ``sc.equilibrium_min_time``, at most ``sc.equilibrium_max_time``; velocities reset after
+    it), then stage ``name`` of ``duration`` without damping."""
+    return [
+        StageConfig(name=STAGE_EQUILIBRIUM, duration=sc.equilibrium_max_time, damping=DampingConfig(type=damping),
+                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
+        StageConfig(name=name, duration=duration),
+    ]
+
+
+def ramped(t0: float, ramp: float, v: float) -> list[list[float]]:
+    """A velocity curve from 0 at t0 to v at t0 + ramp, then constant (a curve needs strictly
+    increasing times: no ramp = constant v from t0)."""
+    return [[t0, 0.0], [t0 + ramp, v]] if ramp > 0 else [[t0, v]]

@@ -29,12 +29,12 @@ import math
 
 import numpy as np
 
-from ..config import Case, DampingConfig, StageConfig, UntilConfig
+from ..config import Case
 from ..outputs import read_series
 from ..post.grc import running_median
-from .base import Built, geostatic_stress, lattice, world_config
+from .base import STAGE_EQUILIBRIUM, Built, equilibrium_then, geostatic_stress, lattice, plane, ramped, world_config
 
-STAGE_I, STAGE_II = "equilibrium", "loading"
+STAGE_I, STAGE_II = STAGE_EQUILIBRIUM, "loading"
 
 #: Martin (2005), exact N_γ of a rigid strip footing (c = 0, q = 0, associated flow):
 #: {φ (deg): (smooth, rough)}. The rough values and smooth φ = 30° are the ones bearing-capacity
@@ -87,11 +87,6 @@ def footing_spec(case: Case, g: dict) -> dict:
     }
 
 
-def _plane(name, point, normal, mu) -> dict:
-    return {"type": "plane", "name": name, "point": [float(v) for v in point], "normal": [float(v) for v in normal],
-            "friction": float(mu)}
-
-
 def build(case: Case) -> Built:
     sc = case.scenario
     s = case.sph.dx
@@ -105,26 +100,22 @@ def build(case: Case) -> Built:
     phi = getattr(case.material, "phi_deg", None) or 30.0
     k0 = 1.0 - math.sin(math.radians(phi)) if sc.initial_stress == "k0" else 1.0
     stress = geostatic_stress(x[:, 2], H, gamma, k0)
-    walls = [_plane("base", [0, 0, 0], [0, 0, 1], sc.base_friction), _plane("wall_xmax", [L, 0, 0], [-1, 0, 0], 0.0),
-             _plane("wall_xmin", [x0, 0, 0], [1, 0, 0], 0.0)]
+    walls = [plane("base", [0, 0, 0], [0, 0, 1], sc.base_friction), plane("wall_xmax", [L, 0, 0], [-1, 0, 0], 0.0),
+             plane("wall_xmin", [x0, 0, 0], [1, 0, 0], 0.0)]
     if not g["slab"]:
-        walls += [_plane("wall_ymin", [0, 0, 0], [0, 1, 0], 0.0), _plane("wall_ymax", [0, W, 0], [0, -1, 0], 0.0)]
+        walls += [plane("wall_ymin", [0, 0, 0], [0, 1, 0], 0.0), plane("wall_ymax", [0, W, 0], [0, -1, 0], 0.0)]
     settle = sc.settlement_over_b * B
     world = world_config(case, walls, domain=((x0, 0.0, 0.0), (L, W, 2 * H + settle)),
                          periodic_y=(0.0, W) if g["slab"] else None)
     world["structures"] = [footing_spec(case, g)]
     speed, ramp = sc.speed, sc.ramp_time
-    stages = [
-        StageConfig(name=STAGE_I, duration=sc.equilibrium_max_time, damping=DampingConfig(type="kinetic"),
-                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
-        StageConfig(name=STAGE_II, duration=settle / speed + 0.5 * ramp),
-    ]
+    stages = equilibrium_then(sc, STAGE_II, settle / speed + 0.5 * ramp)
     area = g["b_model"] * W
 
     def on_stage_start(sim, stage: str) -> None:
         if stage == STAGE_II:
             t0 = sim.time
-            sim.set_structure_motion("footing", [[t0, 0.0], [t0 + ramp, -speed]] if ramp > 0 else [[t0, -speed]])
+            sim.set_structure_motion("footing", ramped(t0, ramp, -speed))
 
     def settlement(sim) -> float:
         _, _, u, _ = sim.structure_mesh("footing")

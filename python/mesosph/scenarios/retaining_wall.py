@@ -24,12 +24,12 @@ import math
 
 import numpy as np
 
-from ..config import Case, DampingConfig, StageConfig, UntilConfig
+from ..config import Case
 from ..outputs import read_series
 from ..post.grc import running_median
-from .base import Built, geostatic_stress, lattice, world_config
+from .base import STAGE_EQUILIBRIUM, Built, equilibrium_then, geostatic_stress, lattice, plane, ramped, world_config
 
-STAGE_I, STAGE_II = "equilibrium", "moving"
+STAGE_I, STAGE_II = STAGE_EQUILIBRIUM, "moving"
 
 
 def rankine(phi_deg: float, passive: bool) -> float:
@@ -60,11 +60,9 @@ def build(case: Case) -> Built:
     phi = getattr(case.material, "phi_deg", None) or 30.0
     k0 = sc.k0 if sc.k0 is not None else 1.0 - math.sin(math.radians(phi))
     stress = geostatic_stress(x[:, 2], H, gamma, k0)
-    walls = [{"type": "plane", "name": "base", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0], "friction": sc.base_friction},
-             {"type": "plane", "name": "wall_far", "point": [L, 0.0, 0.0], "normal": [-1.0, 0.0, 0.0], "friction": 0.0}]
+    walls = [plane("base", [0, 0, 0], [0, 0, 1], sc.base_friction), plane("wall_far", [L, 0, 0], [-1, 0, 0], 0.0)]
     if not sc.slab_layers:
-        walls += [{"type": "plane", "name": "wall_ymin", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "friction": 0.0},
-                  {"type": "plane", "name": "wall_ymax", "point": [0.0, W, 0.0], "normal": [0.0, -1.0, 0.0], "friction": 0.0}]
+        walls += [plane("wall_ymin", [0, 0, 0], [0, 1, 0], 0.0), plane("wall_ymax", [0, W, 0], [0, -1, 0], 0.0)]
     move = sc.movement_over_h * H
     world = world_config(case, walls, domain=((-move - 0.5 * H, 0.0, 0.0), (L + 0.1 * H, W, 2 * H)),
                          periodic_y=(0.0, W) if sc.slab_layers else None)
@@ -91,17 +89,11 @@ def build(case: Case) -> Built:
     }]
     speed = sc.speed
     rate = sign * speed if sc.movement == "translation" else sign * speed / H  # m/s, or rad/s (top speed v)
-    stages = [
-        StageConfig(name=STAGE_I, duration=sc.equilibrium_max_time, damping=DampingConfig(type="kinetic"),
-                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
-        StageConfig(name=STAGE_II, duration=move / speed + 0.5 * sc.ramp_time),
-    ]
+    stages = equilibrium_then(sc, STAGE_II, move / speed + 0.5 * sc.ramp_time)
 
     def on_stage_start(sim, stage: str) -> None:
         if stage == STAGE_II:
-            t0 = sim.time
-            r = sc.ramp_time
-            sim.set_structure_motion("wall", [[t0, 0.0], [t0 + r, rate]] if r > 0 else [[t0, rate]])
+            sim.set_structure_motion("wall", ramped(sim.time, sc.ramp_time, rate))
 
     def movement(sim) -> float:
         # top movement away from (active) or into (passive) the soil, m

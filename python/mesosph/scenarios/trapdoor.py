@@ -24,12 +24,12 @@ import math
 
 import numpy as np
 
-from ..config import Case, DampingConfig, StageConfig, UntilConfig
+from ..config import Case
 from ..outputs import read_series
 from ..post.grc import GRC_FILTER_WINDOW, grc_metrics
-from .base import Built, geostatic_stress, lattice, world_config
+from .base import STAGE_EQUILIBRIUM, Built, equilibrium_then, geostatic_stress, lattice, plane, ramped, world_config
 
-STAGE_I, STAGE_II = "equilibrium", "loading"
+STAGE_I, STAGE_II = STAGE_EQUILIBRIUM, "loading"
 
 
 def geometry(case: Case) -> dict:
@@ -64,30 +64,26 @@ def build(case: Case) -> Built:
     depth = stroke + 2 * s  # the step faces reach below the full stroke
     mu_w, mu_b, mu_d = sc.wall_friction, sc.base_friction, sc.door_friction
     walls = [
-        _plane("base_left", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[0.0, xc - B / 2]),
-        _plane("base_right", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[xc + B / 2, L]),
+        plane("base_left", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[0.0, xc - B / 2]),
+        plane("base_right", [0, 0, 0], [0, 0, 1], mu_b, u=[1, 0, 0], ur=[xc + B / 2, L]),
         # vertical faces of the step between the bases and the lowered door
-        _plane("step_left", [xc - B / 2, 0, 0], [1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
-        _plane("step_right", [xc + B / 2, 0, 0], [-1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
-        _plane("wall_xmin", [0, 0, 0], [1, 0, 0], mu_w),
-        _plane("wall_xmax", [L, 0, 0], [-1, 0, 0], mu_w),
+        plane("step_left", [xc - B / 2, 0, 0], [1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
+        plane("step_right", [xc + B / 2, 0, 0], [-1, 0, 0], mu_d, u=[0, 0, 1], ur=[-depth, 0.0]),
+        plane("wall_xmin", [0, 0, 0], [1, 0, 0], mu_w),
+        plane("wall_xmax", [L, 0, 0], [-1, 0, 0], mu_w),
     ]
     fe = sc.door == "fe"
     if not fe:
-        walls.insert(2, _plane("door", [0, 0, 0], [0, 0, 1], mu_d, u=[1, 0, 0], ur=[xc - B / 2, xc + B / 2]))
+        walls.insert(2, plane("door", [0, 0, 0], [0, 0, 1], mu_d, u=[1, 0, 0], ur=[xc - B / 2, xc + B / 2]))
     if not g["slab"]:
-        walls += [_plane("wall_ymin", [0, 0, 0], [0, 1, 0], mu_w), _plane("wall_ymax", [0, W, 0], [0, -1, 0], mu_w)]
+        walls += [plane("wall_ymin", [0, 0, 0], [0, 1, 0], mu_w), plane("wall_ymax", [0, W, 0], [0, -1, 0], mu_w)]
     world = world_config(case, walls, domain=((0.0, 0.0, -depth - s), (L, W, 2 * H + 0.1)),
                          periodic_y=(0.0, W) if g["slab"] else None)
     if fe:
         world["structures"] = [fe_door(sc, xc, B, W)]
     speed = sc.door_speed * sc.time_scale
     ramp = sc.ramp_time
-    stages = [
-        StageConfig(name=STAGE_I, duration=sc.equilibrium_max_time, damping=DampingConfig(type=sc.equilibrium_damping),
-                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
-        StageConfig(name=STAGE_II, duration=stroke / speed + 0.5 * ramp),
-    ]
+    stages = equilibrium_then(sc, STAGE_II, stroke / speed + 0.5 * ramp, sc.equilibrium_damping)
     area = B * W
     weight = float(vol.sum() * rho * grav)
     state = {"p0": None}
@@ -100,8 +96,7 @@ def build(case: Case) -> Built:
         if stage == STAGE_II:
             t0 = sim.time
             if fe:
-                # (a curve needs strictly increasing times: no ramp = constant speed from t0)
-                sim.set_structure_motion("door", [[t0, 0.0], [t0 + ramp, -speed]] if ramp > 0 else [[t0, -speed]])
+                sim.set_structure_motion("door", ramped(t0, ramp, -speed))
             else:
                 sim.set_wall_motion("door", [[t0, 0.0, 0.0, 0.0], [t0 + ramp, 0.0, 0.0, -speed]])
 
@@ -170,15 +165,6 @@ def meso_particles(x: np.ndarray, xc: float, B: float, H: float) -> list[int]:
 
 def _phi(case: Case) -> float:
     return getattr(case.material, "phi_deg", None) or getattr(case.material, "phi_g_deg", 30.0)
-
-
-def _plane(name, point, normal, mu, u=None, ur=None) -> dict:
-    d = {"type": "plane", "name": name, "point": [float(v) for v in point], "normal": [float(v) for v in normal],
-         "friction": float(mu)}
-    if u is not None:
-        d["u_axis"] = [float(v) for v in u]
-        d["u_range"] = [float(v) for v in ur]
-    return d
 
 
 def fe_door(sc, xc: float, B: float, W: float) -> dict:
