@@ -65,6 +65,16 @@ class RunConfig(Strict):
     progress: bool = True
 
 
+class RealisationConfig(Strict):
+    """One realisation of the initial particle lattice, for ensembles of runs: every particle
+    moves by an offset drawn uniformly from [−jitter·Δx, +jitter·Δx] per coordinate, reproducible
+    from ``seed`` (numpy's default generator). jitter = 0, the default, is the perfect lattice
+    (docs/trapdoor.md "The rigid and the FE door": the start of a GRC depends on it)."""
+
+    jitter_over_dx: Annotated[float, _range(0.0, 0.05)] = 0.0
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
 class OutputConfig(Strict):
     #: simulated seconds between VTU/npz snapshots (0 = only first and last)
     snapshot_every: NonNegative = 0.05
@@ -408,6 +418,8 @@ class Case(Strict):
     run: RunConfig = RunConfig()
     output: OutputConfig = OutputConfig()
     sph: SphConfig = SphConfig()
+    #: the initial lattice's realisation (perturbed positions for ensembles)
+    realisation: RealisationConfig = RealisationConfig()
     material: Material
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     contact: ContactConfig = ContactConfig()

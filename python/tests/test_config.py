@@ -63,6 +63,9 @@ MALFORMED = [
     ({**BASE, "scenario": {"type": "trapdoor", "grc_filter_window": -0.01}}, "scenario.grc_filter_window: -0.01 is outside 0–0.1"),
     ({**BASE, "scenario": {"type": "trapdoor", "grc_filter_window": 0.5}}, "scenario.grc_filter_window: 0.5 is outside 0–0.1"),
     (with_("unknown_section", {}), "unknown_section: unknown key"),
+    (with_("realisation.jitter_over_dx", 0.2), "realisation.jitter_over_dx: 0.2 is outside 0–0.05"),
+    (with_("realisation.seed", -1), "realisation.seed: Input should be greater than or equal to 0"),
+    (with_("realisation.jiter_over_dx", 0.01), "realisation.jiter_over_dx: unknown key (did you mean 'jitter_over_dx'?)"),
 ]
 
 
@@ -99,3 +102,22 @@ def test_cli_validate_prints_resolved_case(tmp_path, root):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "h_over_dx = 1.2" in r.stdout and 'type = "elastic"' in r.stdout
+
+
+def test_realisation_moves_every_particle_within_the_jitter_and_is_reproducible():
+    import numpy as np
+
+    from mesosph.scenarios import build
+
+    base = parse_case(BASE)
+    x0 = build(base).x
+    assert np.array_equal(build(parse_case({**BASE, "realisation": {"jitter_over_dx": 0.0, "seed": 7}})).x, x0)
+    j = {"jitter_over_dx": 0.01, "seed": 3}
+    x1 = build(parse_case({**BASE, "realisation": j})).x
+    d = (x1 - x0) / base.sph.dx
+    # uniform on [−0.01, 0.01] per coordinate: bounded, its mean near 0 and its rms 0.01/√3
+    assert np.abs(d).max() <= 0.01 and np.abs(d).max() > 0.0099
+    assert abs(d.mean()) < 0.01 * 4 / np.sqrt(d.size)
+    assert np.sqrt((d**2).mean()) == pytest.approx(0.01 / np.sqrt(3), rel=0.05)
+    assert np.array_equal(build(parse_case({**BASE, "realisation": j})).x, x1)
+    assert not np.array_equal(build(parse_case({**BASE, "realisation": {**j, "seed": 4}})).x, x1)

@@ -225,3 +225,59 @@ fn config_floats_survive_the_json_round_trip() {
     }
     assert_eq!(bad, 0, "{bad} of 200000 values changed in the JSON round trip");
 }
+
+#[test]
+fn stick_on_a_vibrating_sub_cycled_plate_is_k_t_times_the_relative_displacement() {
+    // A point held in space presses on the top face of an elastic steel plate whose top nodes
+    // vibrate laterally (initial velocity pattern, no damping; ~30 sub-steps per outer step).
+    // No slip (μ = 10): the incremental stick spring must integrate to k_t × the face's
+    // tangential displacement under the point since the first contact. With the end-of-step
+    // node velocities (before `step_velocities`) it integrated the aliased vibration into a
+    // random walk: the soil on the FE door felt a different friction than on a rigid door
+    // (docs/fem.md "Master velocity of the contact").
+    use mesosph_core::contact::face::{FaceContactParams, SlavePoints, StructureContact};
+    let cfg = plate(false);
+    let mut s = cfg.build("plate").unwrap();
+    let faces = cfg.master_faces(&s);
+    let mut st = s.state();
+    let top: Vec<usize> = (0..st.v.len()).filter(|&i| s.reference_positions()[i].0[2] > -1e-12).collect();
+    for (k, &i) in top.iter().enumerate() {
+        let sign = if (k * 7 + i) % 3 == 0 { 1.0 } else { -0.6 };
+        st.v[i] = Vec3::new(2e-3 * sign, -1e-3 * sign, 0.0);
+    }
+    s.restore(&st).unwrap();
+    let params = FaceContactParams { mu: 10.0, damping_ratio: 0.0, ..FaceContactParams::new(10.0) };
+    let mut c = StructureContact::new(params, &s, faces, 1);
+    let (k, g) = (1.0e5, 1.0e-4);
+    let x = [Vec3::new(0.031, 0.047, -g)];
+    let slaves = SlavePoints { x: &x, v: &[Vec3::ZERO], mass: &[0.01], stiffness: &[k] };
+    let zero = vec![Vec3::ZERO; st.v.len()];
+    let dt = 5.0e-5;
+    c.compute(&s, &slaves, dt);
+    let pair = c.contact.pairs[0];
+    assert_ne!(pair.face, u32::MAX, "the point is in contact");
+    let nodes = c.face_nodes[pair.face as usize];
+    let at_point = |s: &mesosph_core::fem::Structure| {
+        let p = s.positions();
+        (0..4).fold(Vec3::ZERO, |a, j| a + p[nodes[j]] * pair.weights[j])
+    };
+    // the reference: the stick force and the face position of the first evaluation
+    let (x0, f0) = (at_point(&s), c.contact.point_force[0]);
+    let (mut worst, mut amp) = (0.0f64, 0.0f64);
+    let mut substeps = 0;
+    for _ in 0..400 {
+        substeps += s.advance(dt, &zero);
+        c.compute(&s, &slaves, dt);
+        assert_eq!(c.contact.pairs[0].face, pair.face);
+        let d = at_point(&s) - x0;
+        let f = c.contact.point_force[0];
+        let expected = Vec3::new(f0.0[0] + k * d.0[0], f0.0[1] + k * d.0[1], 0.0);
+        worst = worst.max((Vec3::new(f.0[0], f.0[1], 0.0) - expected).norm());
+        amp = amp.max(k * (d.0[0].hypot(d.0[1])));
+    }
+    eprintln!("stick force error {worst:.3e} N against a largest k_t·|Δx_t| of {amp:.3e} N; {} sub-steps per step", substeps / 400);
+    assert!(substeps >= 10 * 400, "the plate is sub-cycled");
+    assert!(amp > 1e-6, "the face vibrates under the point: {amp}");
+    // (the residual, ~1 %, is the point sliding over the face: its weights move with the face)
+    assert!(worst < 0.05 * amp, "stick force off by {worst} N (vibration k_t·|Δx| {amp} N)");
+}

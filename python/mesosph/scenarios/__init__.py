@@ -6,6 +6,8 @@ checks that a single-field validator cannot (they run before any work starts).
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..config import Case, CaseError
 from . import block, collapse, column, footing, retaining_wall, trapdoor
 from .base import Built
@@ -18,11 +20,21 @@ def build(case: Case) -> Built:
     from ..structures import StructureError, attach
 
     built = _BUILDERS[case.scenario.type](case)
+    built.x = perturbed(built.x, case.sph.dx, case.realisation.jitter_over_dx, case.realisation.seed)
     try:
         attach(case, built)  # the case's [[structures]], checked against the lattice
     except StructureError as e:
         raise CaseError(str(e)) from None
     return built
+
+
+def perturbed(x: np.ndarray, dx: float, jitter_over_dx: float, seed: int) -> np.ndarray:
+    """The lattice ``x`` with every coordinate moved by U(−a, a), a = jitter·Δx, drawn from
+    ``numpy.random.default_rng(seed)`` (``[realisation]``); jitter 0 returns ``x`` unchanged."""
+    if jitter_over_dx <= 0.0:
+        return x
+    a = jitter_over_dx * dx
+    return x + np.random.default_rng(seed).uniform(-a, a, size=np.shape(x))
 
 
 def check_case(case: Case) -> None:

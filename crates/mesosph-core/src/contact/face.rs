@@ -561,11 +561,12 @@ impl StructureContact {
         StructureContact { params, faces, face_nodes, stiffness, contact }
     }
     fn master<'a>(&'a self, s: &'a Structure) -> MasterFaces<'a> {
-        MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: s.positions(), v: s.velocities() }
+        MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: s.positions(), v: s.step_velocities() }
     }
-    /// Evaluate the contact against the structure's current positions and velocities.
+    /// Evaluate the contact against the structure's current positions and its mean velocities
+    /// over the last outer step ([`Structure::step_velocities`]).
     pub fn compute(&mut self, structure: &Structure, slaves: &SlavePoints, dt: f64) {
-        let m = MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: structure.positions(), v: structure.velocities() };
+        let m = MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: structure.positions(), v: structure.step_velocities() };
         self.contact.compute(&self.params, slaves, &m, dt);
     }
     /// Forces on the slave points (add to the particle forces).

@@ -103,6 +103,11 @@ pub struct Structure {
     v: Vec<Vec3>,
     a: Vec<Vec3>,
     x: Vec<Vec3>,
+    /// Node positions at the start of the current outer step (scratch of [`Structure::advance`]).
+    x_step_start: Vec<Vec3>,
+    /// Mean node velocities over the last outer step, (x^{n+1} − x^n)/Δt: the master velocity
+    /// of the contact ([`Structure::step_velocities`]).
+    v_step: Vec<Vec3>,
     f_int: Vec<Vec3>,
     f_ext: Vec<Vec3>,
     elem_f: Vec<[Vec3; 8]>,
@@ -205,6 +210,8 @@ impl Structure {
             kidx,
             motion_du: vec![0.0; motions.len()],
             x: mesh.nodes.clone(),
+            x_step_start: mesh.nodes.clone(),
+            v_step: vec![Vec3::ZERO; nn],
             mesh,
             material,
             lambda,
@@ -341,8 +348,19 @@ impl Structure {
     pub fn displacements(&self) -> &[Vec3] {
         &self.u
     }
+    /// Instantaneous node velocities (end of the last sub-step).
     pub fn velocities(&self) -> &[Vec3] {
         &self.v
+    }
+    /// Mean node velocities over the last outer step of [`Structure::advance`],
+    /// (x^{n+1} − x^n)/Δt (the velocities at build and after [`Structure::restore`]). The
+    /// particle-to-face contact uses these, not [`Structure::velocities`]: the particles carry
+    /// their mid-step velocity v^{n+½}, and the end-of-step velocity of a sub-cycled node samples
+    /// its elastic vibrations (a plate's thickness modes at 10⁵ Hz) at the outer step, an aliased
+    /// noise that the incremental stick spring of the friction integrates into a random walk
+    /// (`docs/fem.md` "Master velocity of the contact").
+    pub fn step_velocities(&self) -> &[Vec3] {
+        &self.v_step
     }
     pub fn masses(&self) -> &[f64] {
         &self.mass
@@ -409,6 +427,7 @@ impl Structure {
         }
         self.compute_internal_force();
         self.a.copy_from_slice(&st.a);
+        self.v_step.copy_from_slice(&st.v);
         Ok(())
     }
 
@@ -454,8 +473,12 @@ impl Structure {
         }
         let n = if self.rigid { 1 } else { (dt_outer / self.stable_step()).ceil().max(1.0) as usize };
         let h = dt_outer / n as f64;
+        self.x_step_start.copy_from_slice(&self.x);
         for _ in 0..n {
             self.step(h);
+        }
+        for ((vs, x), x0) in self.v_step.iter_mut().zip(&self.x).zip(&self.x_step_start) {
+            *vs = (*x - *x0) * (1.0 / dt_outer);
         }
         n
     }
