@@ -45,6 +45,12 @@ pyrun quick-ramp '{"run": {"name": "trapdoor-quick-ramp"}, "scenario": {"ramp_ti
 pyrun quick-fe-ramp '{"run": {"name": "trapdoor-quick-fe-ramp"}, "scenario": {"door": "fe", "ramp_time": 0.01001}}'
 pyrun quick-ramp2 '{"run": {"name": "trapdoor-quick-ramp2"}, "scenario": {"ramp_time": 0.01002}}'
 pyrun quick-fe-ramp2 '{"run": {"name": "trapdoor-quick-fe-ramp2"}, "scenario": {"door": "fe", "ramp_time": 0.01002}}'
+# three more realisations of each door, on lattices jittered by 10⁻⁴ Δx (seeds 1–3): the start of
+# the GRC depends on the lattice, the ramp does not move it (docs/trapdoor.md "The rigid and the FE door")
+for sd in 1 2 3; do
+  pyrun quick-j$sd "{\"run\": {\"name\": \"trapdoor-quick-j$sd\"}, \"realisation\": {\"jitter_over_dx\": 1e-4, \"seed\": $sd}}"
+  pyrun quick-fe-j$sd "{\"run\": {\"name\": \"trapdoor-quick-fe-j$sd\"}, \"realisation\": {\"jitter_over_dx\": 1e-4, \"seed\": $sd}, \"scenario\": {\"door\": \"fe\"}}"
+done
 run quick-dp quick-dp
 step soils mesosph sweep examples/sweep_trapdoor_soils.toml --out "$out/soils" --workers 2 --threads-per-run 1 --no-progress
 step phig mesosph sweep examples/sweep_trapdoor_phig.toml --out "$out/phig" --workers 2 --threads-per-run 1 --no-progress
@@ -56,6 +62,8 @@ echo "$(date -u +%FT%TZ) study complete" >> "$log"
 # the tables of docs/trapdoor.md
 python validation/door_rigid_vs_fe.py --rigid "$out/quick" "$out/quick-ramp" "$out/quick-ramp2" \
   --fe "$out/quick-fe" "$out/quick-fe-ramp" "$out/quick-fe-ramp2" > "$out/door_rigid_vs_fe.txt"
+python validation/door_rigid_vs_fe.py --rigid "$out/quick-j1" "$out/quick-j2" "$out/quick-j3" \
+  --fe "$out/quick-fe-j1" "$out/quick-fe-j2" "$out/quick-fe-j3" > "$out/door_rigid_vs_fe_jitter.txt"
 python validation/trapdoor_series.py "$out/phig" --fig "$out/figures/phig" > "$out/phig_table.md"
 python validation/trapdoor_series.py "$out/quick" "$out/quick-fe" "$out/quick-dp" "$out/slab_hb" "$out/pn11550" "$out/pn27202" "$out/hb2" \
   --csv "$out/study_table.csv" > "$out/study_table.md"
