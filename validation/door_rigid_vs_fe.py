@@ -2,7 +2,7 @@
 stroke, filtered over the runs' window (docs/trapdoor.md "Characteristic states") and raw, on the
 first rigid run's Δ samples.
 
-    python validation/door_rigid_vs_fe.py --rigid RUN [RUN ...] --fe RUN [RUN ...]
+    python validation/door_rigid_vs_fe.py --rigid RUN [RUN ...] --fe RUN [RUN ...] [--fig FIG]
 
 RUN: a run folder, or an archived run of docs/results by its stem (``docs/results/quick``): the
 study's six runs, without their folders,
@@ -34,7 +34,9 @@ from mesosph.post.rundir import load_run
 
 from archive_runs import load_archived
 
-STARTS = (0.0, 0.005)  # compare over Δ ≥ 0 and Δ ≥ 0.5 % (where the filter window has filled)
+#: the ranges of Δ compared: the whole stroke, the door's start (before the filter window has
+#: filled: Δ < w/2) and the rest
+RANGES = ((0.0, np.inf, "whole stroke"), (0.0, 0.005, "Δ < 0.5 %"), (0.005, np.inf, "Δ ≥ 0.5 %"))
 
 
 def _summary_and_grc(p: Path) -> tuple[dict, dict]:
@@ -61,20 +63,24 @@ def _stats(diff: np.ndarray, d: np.ndarray) -> dict:
     return {"max": float(diff[i]), "Delta_at_max": float(d[i]), "mean": float(diff.mean())}
 
 
-def differences(a, b, grid: np.ndarray, start: float) -> dict:
-    """max and mean |ρ_b − ρ_a| on ``grid`` for Δ ≥ ``start``, filtered and raw (curves of `curves`)."""
-    end = min(a[0][-1], b[0][-1], grid[-1])
-    g = grid[(grid >= start) & (grid <= end)]
+def _window(grid: np.ndarray, start: float, stop: float, ends) -> np.ndarray:
+    """The samples of ``grid`` in [start, stop) that every curve reaches."""
+    end = min(min(ends), grid[-1])
+    return grid[(grid >= start) & (grid < stop) & (grid <= end)]
+
+
+def differences(a, b, grid: np.ndarray, start: float, stop: float = np.inf) -> dict:
+    """max and mean |ρ_b − ρ_a| on ``grid`` for start ≤ Δ < stop, filtered and raw (curves of `curves`)."""
+    g = _window(grid, start, stop, (a[0][-1], b[0][-1]))
     return {name: _stats(np.abs(np.interp(g, b[0], b[k]) - np.interp(g, a[0], a[k])), g)
             for name, k in (("filtered", 2), ("raw", 1))}
 
 
-def ensemble_difference(rigid, fe, grid: np.ndarray, start: float) -> dict:
-    """|mean FE − mean rigid| of the filtered curves on ``grid`` (Δ ≥ ``start``), with the standard
-    error of the difference of the two means at the Δ of its maximum (from the groups of two or
-    more runs: a single run adds no spread of its own)."""
-    end = min(min(c[0][-1] for c in rigid + fe), grid[-1])
-    g = grid[(grid >= start) & (grid <= end)]
+def ensemble_difference(rigid, fe, grid: np.ndarray, start: float, stop: float = np.inf) -> dict:
+    """|mean FE − mean rigid| of the filtered curves on ``grid`` (start ≤ Δ < stop), with the
+    standard error of the difference of the two means at the Δ of its maximum (from the groups
+    of two or more runs: a single run adds no spread of its own)."""
+    g = _window(grid, start, stop, [c[0][-1] for c in rigid + fe])
     m = [np.array([np.interp(g, c[0], c[2]) for c in group]) for group in (rigid, fe)]
     diff = np.abs(m[1].mean(axis=0) - m[0].mean(axis=0))
     out = _stats(diff, g)
@@ -86,27 +92,63 @@ def ensemble_difference(rigid, fe, grid: np.ndarray, start: float) -> dict:
 
 def _print(label: str, stats: dict) -> None:
     for name, v in stats.items():
-        print(f"  {label}, {name}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max']:.2f} %, mean {v['mean']:.4f}")
+        print(f"  {label}, {name}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max'] + 0.0:.2f} %, mean {v['mean']:.4f}")
+
+
+def figure(rigid, fe, path: Path) -> None:
+    """Every run's filtered GRC (thin) and each door's ensemble mean (thick), over the stroke
+    and over its first 2 %."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = rigid[0][0]
+    g = g[g <= min(c[0][-1] for c in rigid + fe)]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    for ax, xmax in zip(axes, (g[-1], 0.02)):
+        for group, colour, label in ((rigid, "C0", "rigid door"), (fe, "C3", "FE door")):
+            ys = np.array([np.interp(g, c[0], c[2]) for c in group])
+            for y in ys:
+                ax.plot(100 * g, y, color=colour, lw=0.6, alpha=0.45)
+            ax.plot(100 * g, ys.mean(axis=0), color=colour, lw=2.0, label=f"{label}: mean of {len(group)}")
+            if xmax < g[-1]:  # the start: the raw mean too (the filter is one-sided before Δ = w/2)
+                raw = np.array([np.interp(g, c[0], c[1]) for c in group]).mean(axis=0)
+                ax.plot(100 * g, raw, color=colour, lw=0.9, ls="--", label=f"{label}: raw mean")
+                ax.set_ylim(0.0, 1.05)
+        ax.set_xlim(0, 100 * xmax)
+        ax.set_xlabel("Δ = δ/B (%)")
+        ax.set_ylabel("ρ = p/γH (filtered)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    axes[1].legend(fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path.with_suffix(".png"), dpi=150)
+    fig.savefig(path.with_suffix(".pdf"))
+    plt.close(fig)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rigid", type=Path, nargs="+", required=True, help="runs of the bed with the rigid door")
     ap.add_argument("--fe", type=Path, nargs="+", required=True, help="runs of the bed with the FE door")
+    ap.add_argument("--fig", type=Path, help="write the filtered curves and the two means (PNG and PDF)")
     a = ap.parse_args()
     rigid, fe = curves(a.rigid), curves(a.fe)
+    if a.fig:
+        figure(rigid, fe, a.fig)
     grid = rigid[0][0]
     named = dict(zip(a.rigid + a.fe, rigid + fe))
     pairs = list(itertools.product(a.rigid, a.fe)) + list(itertools.combinations(a.rigid, 2)) \
         + list(itertools.combinations(a.fe, 2))
     for p0, p1 in pairs:
         print(f"{p0.name} vs {p1.name}")
-        for start in STARTS:
-            _print(f"Δ ≥ {100 * start:.1f} %", differences(named[p0], named[p1], grid, start))
+        for start, stop, label in RANGES:
+            _print(label, differences(named[p0], named[p1], grid, start, stop))
     print(f"ensemble means: {len(fe)} FE against {len(rigid)} rigid runs (filtered)")
-    for start in STARTS:
-        v = ensemble_difference(rigid, fe, grid, start)
-        print(f"  Δ ≥ {100 * start:.1f} %: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max']:.2f} % "
+    for start, stop, label in RANGES:
+        v = ensemble_difference(rigid, fe, grid, start, stop)
+        print(f"  {label}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max'] + 0.0:.2f} % "
               f"(standard error there {v['stderr_at_max']:.3f}), mean {v['mean']:.4f}")
 
 
