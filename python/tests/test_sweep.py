@@ -64,6 +64,22 @@ def test_grid_and_runs_expand_to_named_validated_cases(root):
     assert [r.name for r in ex.runs] == NAMES and ex.runs[0].case["sph"]["dx"] == 0.025
 
 
+def test_an_ensemble_of_realisations_is_a_grid_over_the_seed():
+    import numpy as np
+
+    from mesosph.config import parse_case
+    from mesosph.scenarios import build
+
+    base = {**BASE, "realisation": {"jitter_over_dx": 1e-3}}
+    s = parse_sweep({"base": base, "grid": {"realisation.seed": [1, 2, 3]}})
+    assert [r.name for r in s.runs] == ["seed=1", "seed=2", "seed=3"]
+    xs = [build(parse_case(r.case)).x for r in s.runs]
+    x0 = build(parse_case(BASE)).x
+    for x in xs:
+        assert 0.0 < np.abs(x - x0).max() <= 1e-3 * BASE["sph"]["dx"]
+    assert not np.array_equal(xs[0], xs[1]) and not np.array_equal(xs[1], xs[2])
+
+
 def test_labelled_runs_name_their_folders(root):
     s = parse_sweep({**GRID, "runs": [{"label": "soft", "material.poisson": 0.2}, {"material.poisson": 0.25}]})
     names = [r.name for r in s.runs]
