@@ -9,8 +9,9 @@ study's six runs, without their folders,
     python validation/door_rigid_vs_fe.py --rigid docs/results/quick docs/results/quick-ramp docs/results/quick-ramp2 \
         --fe docs/results/quick-fe docs/results/quick-fe-ramp docs/results/quick-fe-ramp2
 
-Each group is an ensemble of realisations of the same bed (the quick preset with door ramps of
-10.00, 10.01 and 10.02 ms: `validation/trapdoor_study.sh`). Printed: every FE run against every
+Each group is an ensemble of realisations of the same bed: the quick preset with door ramps of
+10.00, 10.01 and 10.02 ms, or on lattices jittered by 10⁻⁴ Δx (``[realisation]``, seeds 1–3;
+``docs/results/quick-j1`` ..., ``quick-fe-j1`` ...), both in `validation/trapdoor_study.sh`. Printed: every FE run against every
 rigid run; the rigid runs against one another and the FE runs against one another (the
 run-to-run floor: two realisations that differ by a 0.1 % longer ramp drift apart where the
 loosened prism collapses in discrete events); and the ensemble means of the filtered curves
