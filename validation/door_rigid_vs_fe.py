@@ -70,6 +70,11 @@ def _window(grid: np.ndarray, start: float, stop: float, ends) -> np.ndarray:
     return grid[(grid >= start) & (grid < stop) & (grid <= end)]
 
 
+def _on_grid(group, g: np.ndarray, k: int) -> np.ndarray:
+    """Column ``k`` of every curve of ``group`` (1 raw, 2 filtered) on the samples ``g``: runs × samples."""
+    return np.array([np.interp(g, c[0], c[k]) for c in group])
+
+
 def differences(a, b, grid: np.ndarray, start: float, stop: float = np.inf) -> dict:
     """max and mean |ρ_b − ρ_a| on ``grid`` for start ≤ Δ < stop, filtered and raw (curves of `curves`)."""
     g = _window(grid, start, stop, (a[0][-1], b[0][-1]))
@@ -82,7 +87,7 @@ def ensemble_difference(rigid, fe, grid: np.ndarray, start: float, stop: float =
     standard error of the difference of the two means at the Δ of its maximum (from the groups
     of two or more runs: a single run adds no spread of its own)."""
     g = _window(grid, start, stop, [c[0][-1] for c in rigid + fe])
-    m = [np.array([np.interp(g, c[0], c[2]) for c in group]) for group in (rigid, fe)]
+    m = [_on_grid(group, g, 2) for group in (rigid, fe)]
     diff = np.abs(m[1].mean(axis=0) - m[0].mean(axis=0))
     out = _stats(diff, g)
     i = int(np.argmax(diff))
@@ -104,17 +109,16 @@ def figure(rigid, fe, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    g = rigid[0][0]
-    g = g[g <= min(c[0][-1] for c in rigid + fe)]
+    g = _window(rigid[0][0], 0.0, np.inf, [c[0][-1] for c in rigid + fe])
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
     for ax, xmax in zip(axes, (g[-1], 0.02)):
         for group, colour, label in ((rigid, "C0", "rigid door"), (fe, "C3", "FE door")):
-            ys = np.array([np.interp(g, c[0], c[2]) for c in group])
+            ys = _on_grid(group, g, 2)
             for y in ys:
                 ax.plot(100 * g, y, color=colour, lw=0.6, alpha=0.45)
             ax.plot(100 * g, ys.mean(axis=0), color=colour, lw=2.0, label=f"{label}: mean of {len(group)}")
             if xmax < g[-1]:  # the start: the raw mean too (the filter is one-sided before Δ = w/2)
-                raw = np.array([np.interp(g, c[0], c[1]) for c in group]).mean(axis=0)
+                raw = _on_grid(group, g, 1).mean(axis=0)
                 ax.plot(100 * g, raw, color=colour, lw=0.9, ls="--", label=f"{label}: raw mean")
                 ax.set_ylim(0.0, 1.05)
         ax.set_xlim(0, 100 * xmax)

@@ -45,8 +45,8 @@ pyrun quick-ramp '{"run": {"name": "trapdoor-quick-ramp"}, "scenario": {"ramp_ti
 pyrun quick-fe-ramp '{"run": {"name": "trapdoor-quick-fe-ramp"}, "scenario": {"door": "fe", "ramp_time": 0.01001}}'
 pyrun quick-ramp2 '{"run": {"name": "trapdoor-quick-ramp2"}, "scenario": {"ramp_time": 0.01002}}'
 pyrun quick-fe-ramp2 '{"run": {"name": "trapdoor-quick-fe-ramp2"}, "scenario": {"door": "fe", "ramp_time": 0.01002}}'
-# three more realisations of each door, on lattices jittered by 10⁻⁴ Δx (seeds 1–3): the start of
-# the GRC depends on the lattice, the ramp does not move it (docs/trapdoor.md "The rigid and the FE door")
+# three more realisations of each door, on lattices jittered by 10⁻⁴ Δx (seeds 1–3): the perfect
+# lattice's start is degenerate, the ramps barely perturb it (docs/trapdoor.md "The rigid and the FE door")
 for sd in 1 2 3; do
   pyrun quick-j$sd "{\"run\": {\"name\": \"trapdoor-quick-j$sd\"}, \"realisation\": {\"jitter_over_dx\": 1e-4, \"seed\": $sd}}"
   pyrun quick-fe-j$sd "{\"run\": {\"name\": \"trapdoor-quick-fe-j$sd\"}, \"realisation\": {\"jitter_over_dx\": 1e-4, \"seed\": $sd}, \"scenario\": {\"door\": \"fe\"}}"

@@ -560,13 +560,14 @@ impl StructureContact {
         let contact = FaceContact::new(n_points, structure.positions().len(), faces.len());
         StructureContact { params, faces, face_nodes, stiffness, contact }
     }
-    fn master<'a>(&'a self, s: &'a Structure) -> MasterFaces<'a> {
-        MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: s.positions(), v: s.step_velocities() }
+    /// The master side: the faces at the structure's current positions, moving with its mean
+    /// velocities over the last outer step ([`Structure::step_velocities`]).
+    fn master<'a>(face_nodes: &'a [[usize; 4]], stiffness: &'a [f64], s: &'a Structure) -> MasterFaces<'a> {
+        MasterFaces { faces: face_nodes, stiffness, x: s.positions(), v: s.step_velocities() }
     }
-    /// Evaluate the contact against the structure's current positions and its mean velocities
-    /// over the last outer step ([`Structure::step_velocities`]).
+    /// Evaluate the contact against the structure's current state (`master`).
     pub fn compute(&mut self, structure: &Structure, slaves: &SlavePoints, dt: f64) {
-        let m = MasterFaces { faces: &self.face_nodes, stiffness: &self.stiffness, x: structure.positions(), v: structure.step_velocities() };
+        let m = Self::master(&self.face_nodes, &self.stiffness, structure);
         self.contact.compute(&self.params, slaves, &m, dt);
     }
     /// Forces on the slave points (add to the particle forces).
@@ -583,6 +584,6 @@ impl StructureContact {
     }
     /// Contact pressure per master face (Pa).
     pub fn face_pressure(&self, structure: &Structure, out: &mut [f64]) {
-        self.contact.face_pressure(&self.master(structure), out);
+        self.contact.face_pressure(&Self::master(&self.face_nodes, &self.stiffness, structure), out);
     }
 }
