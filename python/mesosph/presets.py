@@ -21,9 +21,10 @@ SAND_H3D_SPEC = {"type": "h3d", "density": 1600.0, "kn": 5.0e3, "kt": 2.5e3, "ph
 
 #: the trapdoor sand of docs/calibration.md: a dense sand with a critical state (φ_cs = 32°,
 #: φ_peak 45–40° and peak dilatancy 19–14° at 1–5 kPa, critical by 20–30 % axial strain)
-SAND_H3D = {**SAND_H3D_SPEC, "kn": 7.0e3, "kt": 3.5e3,
-            "critical_state": {"void_ratio": 0.70, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0,
-                               "phi_cs_deg": 32.0, "n_b": 5.0, "n_d": 6.0, "a_d": 1.0}}
+SAND_H3D_V1 = {**SAND_H3D_SPEC, "kn": 7.0e3, "kt": 3.5e3,
+               "critical_state": {"void_ratio": 0.70, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0,
+                                  "phi_cs_deg": 32.0, "n_b": 5.0, "n_d": 6.0, "a_d": 1.0}}
+SAND_H3D = SAND_H3D_V1
 
 
 def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, material: dict | None = None, **scenario) -> dict:

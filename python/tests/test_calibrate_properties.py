@@ -146,3 +146,33 @@ def test_the_properties_examples_targets_are_boltons(root):
         assert p.targets["peak_friction_deg"] == pytest.approx(phi, abs=0.006)
         assert p.targets["max_dilatancy_deg"] == pytest.approx(psi, abs=0.006)
         assert p.targets["end_friction_deg"] == st.PHI_CS
+
+
+def test_a_fit_of_element_tests_not_converged_in_the_strain_step_is_flagged():
+    """The sand of a properties fit with Rowe-consistent dilatancy targets (n_d 3.3; found with
+    strain steps of 5·10⁻⁵): at 5 kPa its peak is 40.1° at that step and 43.6° at 10⁻⁵ (the
+    converged value, within 0.1° of 5·10⁻⁶): the check names the sample and the measure. The
+    preset sand at the same step moves by less than 0.05°."""
+    from mesosph.calibrate.elementfit import Problem, strain_step_check
+
+    test = {"type": "triaxial", "p0": 5.0e3, "max_axial_strain": 0.10, "strain_step": 5.0e-5}
+    prop = [{"test": test, "label": "5 kPa", "peak_friction_deg": 41.6, "max_dilatancy_deg": 18.9}]
+    rowe = copy.deepcopy(SAND_H3D)
+    rowe["phi_g_deg"] = 30.32
+    rowe["critical_state"].update(phi_cs_deg=31.64, n_b=4.43, n_d=3.27)
+    out = {}
+    for name, material in (("rowe", rowe), ("preset", SAND_H3D)):
+        prob = Problem(parse_calibration(_cal(prop, material)), threads=1)
+        try:
+            u = prob.start()
+            out[name] = strain_step_check(prob, u, prob.model_curves(u), limit=0.5)
+        finally:
+            prob.close()
+    check, warnings = out["rowe"]
+    peak = check["samples"][0]["measures"]["peak_friction_deg"]
+    assert peak["step"] == pytest.approx(40.1, abs=0.2) and peak["refined"] == pytest.approx(43.6, abs=0.2)
+    assert not check["converged"] and len(warnings) == 1
+    assert warnings[0].startswith("property[0] (5 kPa): at 1/5 of the strain step") and "peak_friction_deg" in warnings[0]
+    check, warnings = out["preset"]
+    peak = check["samples"][0]["measures"]["peak_friction_deg"]
+    assert abs(peak["refined"] - peak["step"]) < 0.05 and check["converged"] and not warnings

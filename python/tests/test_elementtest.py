@@ -142,11 +142,11 @@ def test_peak_friction_angle_of_reference_curve_r2():
 PRESSURES_KPA = (1, 2, 3, 5, 7, 10, 15, 20)
 
 
-def _peaks(material: dict) -> list[float]:
+def _peaks(material: dict, strain_step: float = 1e-5) -> list[float]:
     from mesosph.elementtest import triaxial_measures
 
     return [triaxial_measures(element_test({"material": material, "test": {
-        "type": "triaxial", "p0": p * 1e3, "max_axial_strain": 0.12, "strain_step": 5e-5}}))["peak_friction_deg"]
+        "type": "triaxial", "p0": p * 1e3, "max_axial_strain": 0.12, "strain_step": strain_step}}))["peak_friction_deg"]
         for p in PRESSURES_KPA]
 
 
@@ -159,16 +159,17 @@ def test_the_trapdoor_sands_peak_falls_with_the_pressure():
     assert peaks[0] > 44.0 and peaks[-1] < 37.0
 
 
-@pytest.mark.xfail(strict=True, reason="known defect at n_d ≈ 11 with the (8, 4, 4) quadrature (docs/h3d.md)")
-def test_a_sand_with_a_fast_dilatancy_decay_peak_falls_with_the_pressure():
-    # the sand fitted to Bolton's properties with kn fixed (docs/calibration.md), (8, 4, 4): 40.0° at 5 kPa,
-    # 43.1° at 7 kPa; this test passes (and so fails as xfail) once the jump is gone
+def test_a_fast_dilatancy_decay_sands_peak_falls_with_the_pressure_once_the_strain_step_is_converged():
+    # the sand fitted to Bolton's properties with kn fixed at strain steps of 5e-5 (n_d 11.3,
+    # docs/calibration.md): at that step its peak jumps from 40.0° (5 kPa) to 43.1° (7 kPa), the
+    # branch the step picks; at 1e-5 and 5e-6 it agrees within 0.15° and falls smoothly, 46.6 → 36.0°
     import copy
 
-    from mesosph.presets import SAND_H3D
+    from mesosph.presets import SAND_H3D_V1
 
-    m = copy.deepcopy(SAND_H3D)
+    m = copy.deepcopy(SAND_H3D_V1)
     m["phi_g_deg"] = 30.3767
     m["critical_state"].update(phi_cs_deg=31.9897, n_b=4.5228, n_d=11.3426)
-    peaks = _peaks(m)
+    peaks, finer = _peaks(m), _peaks(m, 5e-6)
+    assert max(abs(a - b) for a, b in zip(peaks, finer)) < 0.15, (peaks, finer)
     assert all(b < a for a, b in zip(peaks, peaks[1:])), peaks

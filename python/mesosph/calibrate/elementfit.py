@@ -201,6 +201,8 @@ class FitResult:
     threads: int
     #: what the global stage did (None without ``fit.global_search``)
     search: dict | None = None
+    #: the fitted model's tests again at a finer strain step (None with ``fit.check_strain_step = false``)
+    strain_step_check: dict | None = None
     #: per ``[[property]]``: targets, the fitted model's measures, tolerances
     properties: list[dict] = field(default_factory=list)
     models: list[dict | None] = field(default_factory=list, repr=False)
@@ -223,6 +225,7 @@ class FitResult:
             "optimiser": {"method": "scipy.optimize.least_squares (trf)", "status": self.status,
                           "message": self.message},
             "global_search": self.search,
+            "strain_step_check": self.strain_step_check,
         }
 
 
@@ -295,6 +298,52 @@ def curve_report(prob: Problem, models: list[dict | None]) -> list[dict]:
     return out
 
 
+def refined(test: dict, factor: float) -> dict:
+    """The same element test with its strain step divided by ``factor`` (as many output rows)."""
+    t = dict(test, strain_step=test.get("strain_step", 2.0e-5) / factor)
+    if t.get("iso_strain_step"):
+        t["iso_strain_step"] /= factor
+    if t.get("output_every"):
+        t["output_every"] = max(1, round(t["output_every"] * factor))
+    return t
+
+
+def strain_step_check(prob: Problem, u: np.ndarray, models: list[dict | None], limit: float,
+                      factor: float = 5.0, curve_limit: float = 0.05) -> tuple[dict, list[str]]:
+    """Every test of the fitted parameter set again at its strain step / ``factor``: how far each
+    sample's scaled residual moves (a property's in tolerances of its measures, a curve's RMS in its
+    quantities' ranges). A sample that moves by more than ``limit`` (a curve: ``curve_limit``) was fitted with an element test that is not converged in the strain step
+    (the 3D-H sand's peak can jump between two branches as the step changes, docs/calibration.md),
+    and a fit made of such tests describes the integration, not the material: a warning names it
+    and its largest change. Halving the step is not enough: the branch a step picks is erratic."""
+    m = prob.material(u)
+    fines = list(prob.pool.map(lambda c: model_curve(c.material(m), refined(c.test, factor)), prob.samples))
+    n_curves = len(prob.curves)
+    rows, warnings, cost_fine = [], [], 0.0
+    for i, (c, full, fine) in enumerate(zip(prob.samples, models, fines)):
+        r0, r1 = prob.residual(c, full), prob.residual(c, fine)
+        cost_fine += 0.5 * float(r1 @ r1)
+        change = float(np.sqrt(np.sum((r1 - r0) ** 2)))
+        where = f"data[{i}]" if i < n_curves else f"property[{i - n_curves}]"
+        row = {"sample": where, "label": c.label, "strain_step": c.test.get("strain_step", 2.0e-5),
+               "scaled_change": change}
+        detail = ""
+        if i >= n_curves and full is not None and fine is not None:
+            from ..elementtest import triaxial_measures
+
+            a, b = triaxial_measures(full), triaxial_measures(fine)
+            row["measures"] = {k: {"step": a[k], "refined": b[k]} for k in c.targets}
+            k = max(c.targets, key=lambda k: abs(b[k] - a[k]) / c.tolerance[k] if math.isfinite(b[k] - a[k]) else math.inf)
+            detail = f" ({k} {a[k]:.4g} → {b[k]:.4g})"
+        rows.append(row)
+        if not change <= (limit if i >= n_curves else curve_limit):
+            warnings.append(f"{where} ({c.label}): at 1/{factor:g} of the strain step the fitted model moves by "
+                            f"{change:.2g} scaled units{detail}; its element test is not converged in the strain "
+                            f"step ({row['strain_step']:g}): refine test.strain_step")
+    return {"limit": limit, "curve_limit": curve_limit, "refinement": factor, "cost_refined": cost_fine, "samples": rows,
+            "converged": not warnings}, warnings
+
+
 def global_stage(prob: Problem, cal: Calibration) -> tuple[np.ndarray, dict]:
     """Differential evolution over the bounds (``search.evolve``); returns its best candidate
     and what it did (for fit.json)."""
@@ -337,6 +386,11 @@ def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress:
             r = prob.all_residuals(models)
             std, corr, warnings = jacobian_statistics(res.jac, r, prob.params, u, cal.fit.correlation_warning)
             evaluations = prob.evaluations
+            check = None
+            if f.check_strain_step:
+                check, more = strain_step_check(prob, u, models, f.strain_step_change, f.strain_step_refinement,
+                                                 f.strain_step_curve_change)
+                warnings += more
         finally:
             prob.close()
     fitted = prob.values(u)
@@ -346,4 +400,4 @@ def fit_element_tests(cal: Calibration, *, threads: int | None = None, progress:
                      curves=curve_report(prob, models), warnings=warnings, evaluations=evaluations,
                      properties=[p.report(m) for p, m in zip(cal.properties, models[len(cal.curves):])],
                      wall_time_s=time.perf_counter() - t0, status=int(res.status), message=str(res.message),
-                     threads=prob.threads, search=search, models=models)
+                     threads=prob.threads, search=search, strain_step_check=check, models=models)

@@ -102,6 +102,13 @@ class FitSpec(Strict):
     generations: Annotated[int, Field(ge=0, le=10000)] = 15
     #: seed of the global stage's population and mutations
     seed: int = 0
+    #: after the fit, run its tests again at strain_step / ``strain_step_refinement`` and warn where a
+    #: property's scaled residual moves by more than ``strain_step_change`` (in tolerances) or a
+    #: curve's by more than ``strain_step_curve_change`` (RMS in the data's ranges)
+    check_strain_step: bool = True
+    strain_step_refinement: Annotated[float, _range(1.0, 100.0, lo_open=True)] = 5.0
+    strain_step_change: Annotated[float, _range(0.0, None, lo_open=True)] = 0.5
+    strain_step_curve_change: Annotated[float, _range(0.0, None, lo_open=True)] = 0.05
 
     def global_population(self, n_free: int) -> int:
         """Candidates per generation of the global stage."""
