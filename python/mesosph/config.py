@@ -179,6 +179,10 @@ class H3d(Strict):
     keep_c: bool = True
     contact_loss: Literal["springs_off", "keep_springs", "tension"] = "springs_off"
     volume: Literal["initial_j", "current"] = "initial_j"
+    #: isotropic strain step of the tabulated isotropic path (the beds' initial state) and the
+    #: K0 path; default 2e-6 (the spec's reference runs), 1e-7 with the critical state (docs/h3d.md)
+    iso_strain_step: Annotated[Annotated[float, _range(0.0, 1e-3, lo_open=True)] | None,
+                               Field(json_schema_extra={"numerical": True})] = None
     #: the critical-state extension (None: the spec's model)
     critical_state: H3dCriticalState | None = None
 

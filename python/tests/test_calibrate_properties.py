@@ -12,7 +12,7 @@ import pytest
 from mesosph import element_test
 from mesosph.calibrate import CalibrationError, calibrate, parse_calibration
 from mesosph.elementtest import friction_angle, rows_every, triaxial_measures
-from mesosph.presets import SAND_H3D
+from mesosph.presets import SAND_H3D, SAND_H3D_V1
 
 DP = {"type": "drucker_prager", "density": 1600.0, "young": 10e6, "poisson": 0.3, "phi_deg": 35.0, "psi_deg": 8.0}
 
@@ -149,30 +149,32 @@ def test_the_properties_examples_targets_are_boltons(root):
 
 
 def test_a_fit_of_element_tests_not_converged_in_the_strain_step_is_flagged():
-    """The sand of a properties fit with Rowe-consistent dilatancy targets (n_d 3.3; found with
-    strain steps of 5·10⁻⁵): at 5 kPa its peak is 40.1° at that step and 43.6° at 10⁻⁵ (the
-    converged value, within 0.1° of 5·10⁻⁶): the check names the sample and the measure. The
-    preset sand at the same step moves by less than 0.05°."""
+    """A sand near the branch boundary of the peak (the properties fit with Rowe-consistent
+    dilatancy targets, n_d 3.3): with the isotropic stage at the old default strain_step/10
+    (5·10⁻⁶) its peak at 5 kPa is 40.1°, at 1/5 of both steps 43.6° (converged: 43.6° at
+    5·10⁻⁶ too): the check names the sample and the measure. With the isotropic stage at the
+    material's own 10⁻⁷ (the default since) the same test is converged and nothing is flagged."""
     from mesosph.calibrate.elementfit import Problem, strain_step_check
 
     test = {"type": "triaxial", "p0": 5.0e3, "max_axial_strain": 0.10, "strain_step": 5.0e-5}
-    prop = [{"test": test, "label": "5 kPa", "peak_friction_deg": 41.6, "max_dilatancy_deg": 18.9}]
-    rowe = copy.deepcopy(SAND_H3D)
-    rowe["phi_g_deg"] = 30.32
-    rowe["critical_state"].update(phi_cs_deg=31.64, n_b=4.43, n_d=3.27)
+    sand = copy.deepcopy(SAND_H3D_V1)
+    sand["phi_g_deg"] = 30.32
+    sand["critical_state"].update(phi_cs_deg=31.64, n_b=4.43, n_d=3.27)
     out = {}
-    for name, material in (("rowe", rowe), ("preset", SAND_H3D)):
-        prob = Problem(parse_calibration(_cal(prop, material)), threads=1)
+    for name, t in (("coarse", dict(test, iso_strain_step=5.0e-6)), ("default", test)):
+        prop = [{"test": t, "label": "5 kPa", "peak_friction_deg": 41.6, "max_dilatancy_deg": 18.9}]
+        prob = Problem(parse_calibration(_cal(prop, sand)), threads=1)
         try:
             u = prob.start()
             out[name] = strain_step_check(prob, u, prob.model_curves(u), limit=0.5)
         finally:
             prob.close()
-    check, warnings = out["rowe"]
+    check, warnings = out["coarse"]
     peak = check["samples"][0]["measures"]["peak_friction_deg"]
     assert peak["step"] == pytest.approx(40.1, abs=0.2) and peak["refined"] == pytest.approx(43.6, abs=0.2)
     assert not check["converged"] and len(warnings) == 1
     assert warnings[0].startswith("property[0] (5 kPa): at 1/5 of the strain step") and "peak_friction_deg" in warnings[0]
-    check, warnings = out["preset"]
+    check, warnings = out["default"]
     peak = check["samples"][0]["measures"]["peak_friction_deg"]
-    assert abs(peak["refined"] - peak["step"]) < 0.05 and check["converged"] and not warnings
+    assert peak["step"] == pytest.approx(43.6, abs=0.2) and abs(peak["refined"] - peak["step"]) < 0.2
+    assert check["converged"] and not warnings

@@ -164,3 +164,67 @@ fn phi_cs_is_capped_by_the_network_and_a_weak_grain_flows_weaker_in_plane_strain
     let (a, b) = (triaxial(&sand_phig(30.0, true), 5e3), triaxial(&sand_phig(30.0, false), 5e3));
     assert_eq!(at(&a, 0.3).q_over_p.to_bits(), at(&b, 0.3).q_over_p.to_bits());
 }
+
+/// A sand whose peak sits near the branch boundary: the properties fit with Rowe-consistent
+/// dilatancy targets (docs/calibration.md), φg 30.32°, φ_cs 31.64°, n_b 4.43, n_d 3.27.
+fn sand_near_the_branch_boundary(iso_strain_step: Option<f64>) -> H3d {
+    let cs: CriticalState = serde_json::from_value(serde_json::json!({
+        "void_ratio": 0.70, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0,
+        "phi_cs_deg": 31.64, "n_b": 4.43, "n_d": 3.27, "a_d": 1.0
+    }))
+    .unwrap();
+    let p = H3dParams { kn: 7.0e3, kt: 3.5e3, phi_g_deg: 30.32, alpha0_deg: 60.0, critical_state: Some(cs), iso_strain_step, ..Default::default() };
+    H3d::new(p).unwrap()
+}
+
+fn peak_at(m: &H3d, p0: f64, step: f64) -> f64 {
+    let mut spec = ElementTestSpec::new(TestKind::Triaxial, p0, 0.08, step);
+    spec.output_every = 5;
+    peak_phi_deg(&run_element_test(m, &spec).unwrap())
+}
+
+#[test]
+fn the_peak_does_not_depend_on_the_strain_step_once_the_isotropic_stage_is_resolved() {
+    // Before the fix the isotropic stage ran at strain_step/10: at 1 kPa the peak was 44.2° at a
+    // step of 5e-5 and 46.3° at 1e-5, at 5 kPa 40.1° and 43.6° (a coarse isotropic compression
+    // lets inclined contacts slide and starts the shearing from a weaker fabric). With the
+    // critical state the isotropic stage now runs at the material's 1e-7.
+    let m = sand_near_the_branch_boundary(None);
+    for (p0, want) in [(1e3, 46.3), (5e3, 43.6)] {
+        let (coarse, fine) = (peak_at(&m, p0, 5e-5), peak_at(&m, p0, 1e-5));
+        assert!((coarse - fine).abs() < 0.3, "p0 = {p0}: peak {coarse:.2}° at 5e-5, {fine:.2}° at 1e-5");
+        assert!((fine - want).abs() < 0.3, "p0 = {p0}: peak {fine:.2}°, converged value {want}°");
+    }
+    // The material's own isotropic path (the SPH beds' initial state): at the default 1e-7 the
+    // network sheared from it behaves as from the path at 5e-8; at the old 2e-6 it did not.
+    let fine = sand_near_the_branch_boundary(Some(5e-8));
+    for p0 in [1e3, 5e3] {
+        let peaks: Vec<f64> = [&sand_near_the_branch_boundary(None), &fine, &sand_near_the_branch_boundary(Some(2e-6))]
+            .iter()
+            .map(|m| {
+                let mut st = vec![0.0; m.state_len()];
+                m.init_isotropic(p0, &mut st);
+                peak_after_init(m, &st)
+            })
+            .collect();
+        println!("p0 = {p0}: hexagon peak from the isotropic path at 1e-7 / 5e-8 / 2e-6: {peaks:.3?}");
+        assert!((peaks[0] - peaks[1]).abs() < 0.1, "p0 = {p0}: {peaks:?}");
+    }
+}
+
+/// Drained-triaxial-like strain path from a given state (no lateral stress control): the largest
+/// mobilised friction over 4 % of axial strain with lateral strain −½ of the axial one (isochoric).
+fn peak_after_init(m: &H3d, st: &[f64]) -> f64 {
+    let mut s = st.to_vec();
+    let de = mesosph_core::math::Sym3::diag(0.5e-5, 0.5e-5, -1e-5);
+    let mut j = 1.0;
+    let mut best = 0.0f64;
+    for _ in 0..4000 {
+        let r = m.step(&de, &mut s);
+        j *= 1.0 + de.trace();
+        let sig = m.stress_from_sums(&r, &s, j);
+        let (s1, s3) = (-sig.0[2], -sig.0[0]);
+        best = best.max(((s1 - s3) / (s1 + s3)).asin().to_degrees());
+    }
+    best
+}

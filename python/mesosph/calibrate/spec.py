@@ -272,9 +272,12 @@ def with_values(material: dict, values: dict[str, float]) -> dict:
 
 
 def numeric_keys(model: type[BaseModel], prefix: str = "") -> list[str]:
-    """Key paths of the float parameters of a material model (nested tables included)."""
+    """Key paths of the float parameters of a material model (nested tables included; not the
+    numerical settings such as ``iso_strain_step``)."""
     out = []
     for name, f in model.model_fields.items():
+        if isinstance(f.json_schema_extra, dict) and f.json_schema_extra.get("numerical"):
+            continue
         types = _types_in(f.annotation)
         sub = [t for t in types if isinstance(t, type) and issubclass(t, BaseModel)]
         if sub:

@@ -249,7 +249,10 @@ pub fn run_element_test_rotated<M: Constitutive + ?Sized>(m: &M, spec: &ElementT
     let every = spec.output_every;
     // Isotropic stage from the virgin state.
     if spec.p0 > 0.0 {
-        let d = spec.iso_step();
+        let d = match (spec.iso_strain_step, m.isotropic_strain_step()) {
+            (None, Some(h)) => h.min(spec.iso_step()),
+            _ => spec.iso_step(),
+        };
         let de = Sym3::diag(-d, -d, -d);
         let max_steps = (0.5 / d).ceil() as usize;
         let mut reached = false;

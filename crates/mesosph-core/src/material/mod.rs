@@ -63,6 +63,11 @@ pub trait Constitutive: Send + Sync {
     fn critical_void_ratio(&self, _p: f64) -> Option<f64> {
         None
     }
+    /// The finest isotropic strain step an element test's isotropic stage needs for this
+    /// material (None: the test's own default, `strain_step`/10).
+    fn isotropic_strain_step(&self) -> Option<f64> {
+        None
+    }
     /// Small-strain bulk and shear moduli (K, G) in Pa at mean pressure `p` (compression
     /// positive). Used for the wave speed (time step), the contact stiffness and the
     /// equivalent plastic strain dεp = dε − Cₑ⁻¹ dσ.

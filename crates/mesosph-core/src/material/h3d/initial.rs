@@ -26,12 +26,20 @@ pub struct IsoPoint {
     pub p: f64,
 }
 
-/// The isotropic path from the virgin state, δε = −δ I per step (§8.1), tabulated.
+/// The isotropic path from the virgin state, δε = −δ I per step (§8.1), tabulated. Below
+/// [`ISO_FINE_P_MAX`] the step is `step` and every `stride`-th point is stored (a fine step keeps
+/// the table as small as with 2·10⁻⁶); above it, steps of `max(step, 2·10⁻⁶)`, every point stored.
 #[derive(Clone, Debug)]
 pub struct IsoTable {
     pub step: f64,
+    pub stride: usize,
     pub pts: Vec<IsoPoint>,
 }
+
+/// Mean pressure (Pa) up to which the isotropic path keeps its fine step: the beds and the
+/// element tests of the trapdoor sand (1–100 kPa); beyond, 2·10⁻⁶ resolves the path (its strain
+/// is then ≥ 10⁻² per component).
+pub const ISO_FINE_P_MAX: f64 = 1.0e5;
 
 /// One isotropic increment δε = −δ I of one hexagon (plus lengths and J). `v0` is Ṽ0 for
 /// V = Ṽ0·J, or `None` for the current meso volume Ṽ = l2² (l1 + 2 d2)/6 (§7.2; all frames
@@ -48,45 +56,62 @@ pub fn iso_advance(hc: &HexConsts, v0: Option<f64>, p: &IsoPoint, delta: f64) ->
 }
 
 impl IsoTable {
-    /// Integrate from the virgin state with steps `step` until p ≥ `p_max`.
+    /// Integrate from the virgin state until p ≥ `p_max` (steps and storage as the type says;
+    /// stride = round(2·10⁻⁶ / step), at least 1).
     pub fn build(hc: &HexConsts, alpha0: f64, v0: Option<f64>, l1_0: f64, l2_0: f64, step: f64, p_max: f64) -> IsoTable {
-        let mut pts = vec![IsoPoint { hex: Hex::virgin(hc.dg, alpha0), l1: l1_0, l2: l2_0, j: 1.0, p: 0.0 }];
-        let max_steps = (0.5 / step) as usize; // at most 50 % volumetric strain
-        while pts.last().unwrap().p < p_max && pts.len() < max_steps {
-            let n = iso_advance(hc, v0, pts.last().unwrap(), step);
-            if !(n.p > pts.last().unwrap().p) {
+        let mut t = IsoTable { step, stride: ((2.0e-6 / step).round() as usize).max(1), pts: Vec::new() };
+        let mut cur = IsoPoint { hex: Hex::virgin(hc.dg, alpha0), l1: l1_0, l2: l2_0, j: 1.0, p: 0.0 };
+        t.pts.push(cur);
+        let mut strain = 0.0; // at most 0.5 of strain per component (as before: 0.5 / step steps)
+        let mut k = 0usize;
+        while cur.p < p_max && strain < 0.5 {
+            let fine = cur.p < ISO_FINE_P_MAX;
+            let d = t.step_at(&cur);
+            let n = iso_advance(hc, v0, &cur, d);
+            if !(n.p > cur.p) {
                 break; // no further stiffening possible (collapsed or open)
             }
-            pts.push(n);
+            cur = n;
+            strain += d;
+            k += 1;
+            // every point in the coarse part, and the first one there (where the step changes)
+            if k % t.stride == 0 || !fine || cur.p >= ISO_FINE_P_MAX {
+                t.pts.push(cur);
+            }
         }
-        IsoTable { step, pts }
+        t
     }
 
-    /// The state at p0: bracket p_k ≤ p0 < p_k+1 and redo the last increment scaled by linear
-    /// interpolation (as the reference runs do); beyond the table, continue the path.
-    pub fn at(&self, hc: &HexConsts, v0: Option<f64>, p0: f64) -> IsoPoint {
-        let pts = &self.pts;
-        let last = *pts.last().unwrap();
-        if p0 >= last.p {
-            let mut cur = last;
-            for _ in 0..10_000_000 {
-                let n = iso_advance(hc, v0, &cur, self.step);
-                if n.p >= p0 {
-                    let f = (p0 - cur.p) / (n.p - cur.p);
-                    return iso_advance(hc, v0, &cur, f * self.step);
-                }
-                if !(n.p > cur.p) {
-                    return n;
-                }
-                cur = n;
-            }
-            return cur;
+    /// The step the path takes from point `q`.
+    #[inline]
+    fn step_at(&self, q: &IsoPoint) -> f64 {
+        if q.p < ISO_FINE_P_MAX {
+            self.step
+        } else {
+            self.step.max(2.0e-6)
         }
-        // First index with p > p0 (p is increasing along the path).
-        let hi = pts.partition_point(|q| q.p <= p0);
-        let lo = &pts[hi - 1];
-        let f = (p0 - lo.p) / (pts[hi].p - lo.p);
-        iso_advance(hc, v0, lo, f * self.step)
+    }
+
+    /// The state at p0: from the last stored point with p ≤ p0, continue the path to the
+    /// increment that passes p0 and redo it scaled by linear interpolation (as the reference runs
+    /// do); beyond the table, the same from its last point.
+    pub fn at(&self, hc: &HexConsts, v0: Option<f64>, p0: f64) -> IsoPoint {
+        // Last stored point with p ≤ p0 (p is increasing along the path; pts[0].p = 0).
+        let lo = self.pts.partition_point(|q| q.p <= p0).max(1) - 1;
+        let mut cur = self.pts[lo];
+        for _ in 0..10_000_000 {
+            let d = self.step_at(&cur);
+            let n = iso_advance(hc, v0, &cur, d);
+            if n.p >= p0 {
+                let f = (p0 - cur.p) / (n.p - cur.p);
+                return iso_advance(hc, v0, &cur, f * d);
+            }
+            if !(n.p > cur.p) {
+                return n;
+            }
+            cur = n;
+        }
+        cur
     }
 }
 
@@ -135,7 +160,7 @@ pub fn init_k0_many(m: &H3d, sigma_v: &[f64], states: &mut [f64]) -> Vec<Sym3> {
     let mut cur = vec![0.0; n];
     let mut prev = vec![0.0; n];
     m.virgin_state(&mut cur);
-    let delta = m.params.iso_strain_step;
+    let delta = m.params.iso_step();
     let de = Sym3::diag(0.0, 0.0, -delta);
     let (mut j, mut sv) = (1.0, 0.0);
     let mut it = order.into_iter().peekable();

@@ -87,7 +87,7 @@ impl H3d {
         let l1_0 = dg * (1.0 + 2.0 * a0.cos());
         let l2_0 = 2.0 * dg * a0.sin();
         let iso_v = if params.volume == Volume::InitialJ { Some(v0) } else { None };
-        let iso = IsoTable::build(&hc, a0, iso_v, l1_0, l2_0, params.iso_strain_step, params.iso_table_p_max);
+        let iso = IsoTable::build(&hc, a0, iso_v, l1_0, l2_0, params.iso_step(), params.iso_table_p_max);
         let mut m = H3d { params, dirs, hc, layout, v0, l1_0, l2_0, iso, k_hat: 0.0, g_hat: 0.0, simd: detect_simd(), prefetch: true, cs, phi_cs_eff };
         let (k, g) = super::initial::probe_moduli(&m);
         m.k_hat = k * dg / m.params.kn;
@@ -379,6 +379,11 @@ impl Constitutive for H3d {
     }
     fn critical_void_ratio(&self, p: f64) -> Option<f64> {
         self.cs.map(|c| c.e_c(p))
+    }
+    /// With the critical-state extension, the element tests' isotropic stage is no coarser
+    /// than the material's own isotropic path (the spec's model keeps the reference procedure).
+    fn isotropic_strain_step(&self) -> Option<f64> {
+        self.cs.map(|_| self.params.iso_step())
     }
     fn objectivity(&self) -> Objectivity {
         Objectivity::Corotational

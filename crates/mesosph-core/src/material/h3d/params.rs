@@ -63,9 +63,12 @@ fn default_quadrature() -> [usize; 3] {
 fn default_true() -> bool {
     true
 }
-fn default_iso_step() -> f64 {
-    2.0e-6
-}
+/// Isotropic step of the spec's model (the reference runs: δε = −2·10⁻⁶ I).
+pub const ISO_STEP_SPEC: f64 = 2.0e-6;
+/// Isotropic step with the critical-state extension: the state the shearing starts from at the
+/// beds' 1–10 kPa is converged only below about 5·10⁻⁷ (a coarser step lets the inclined contacts
+/// slide during the compression and picks a weaker branch: 3–4° lower peaks, docs/h3d.md).
+pub const ISO_STEP_CRITICAL_STATE: f64 = 1.0e-7;
 fn default_iso_pmax() -> f64 {
     1.0e6
 }
@@ -108,10 +111,11 @@ pub struct H3dParams {
     /// Normalisation volume (`"initial_j"` default, `"current"`).
     #[serde(default)]
     pub volume: Volume,
-    /// Isotropic strain step of the tabulated isotropic path (§8.1), as in the reference
-    /// runs (δε = −2·10⁻⁶ I).
-    #[serde(default = "default_iso_step")]
-    pub iso_strain_step: f64,
+    /// Isotropic strain step of the tabulated isotropic path (§8.1) and of the K0 path; default
+    /// (None) [`ISO_STEP_SPEC`] as in the reference runs, [`ISO_STEP_CRITICAL_STATE`] with the
+    /// critical-state extension ([`H3dParams::iso_step`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iso_strain_step: Option<f64>,
     /// The isotropic path is tabulated up to this mean pressure (Pa); `init_state` beyond it
     /// continues the path incrementally (slower, same result).
     #[serde(default = "default_iso_pmax")]
@@ -135,7 +139,7 @@ impl Default for H3dParams {
             keep_c: true,
             contact_loss: ContactLoss::SpringsOff,
             volume: Volume::InitialJ,
-            iso_strain_step: default_iso_step(),
+            iso_strain_step: None,
             iso_table_p_max: default_iso_pmax(),
             critical_state: None,
         }
@@ -143,6 +147,11 @@ impl Default for H3dParams {
 }
 
 impl H3dParams {
+    /// The isotropic strain step in use (see `iso_strain_step`).
+    pub fn iso_step(&self) -> f64 {
+        self.iso_strain_step.unwrap_or(if self.critical_state.is_some() { ISO_STEP_CRITICAL_STATE } else { ISO_STEP_SPEC })
+    }
+
     /// Check the admissible ranges; the message names the key (`material.<key>`).
     pub fn validate(&self) -> Result<(), MaterialError> {
         let err = |m: String| Err(MaterialError(m));
@@ -152,7 +161,7 @@ impl H3dParams {
             ("phi_g_deg", self.phi_g_deg),
             ("alpha0_deg", self.alpha0_deg),
             ("grain_diameter", self.grain_diameter),
-            ("iso_strain_step", self.iso_strain_step),
+            ("iso_strain_step", self.iso_step()),
             ("iso_table_p_max", self.iso_table_p_max),
         ];
         for (k, v) in finite {
@@ -196,8 +205,8 @@ impl H3dParams {
                 self.quadrature[2]
             ));
         }
-        if self.iso_strain_step <= 0.0 || self.iso_strain_step > 1e-3 {
-            return err(format!("material.iso_strain_step: {} is outside (0, 1e-3]", self.iso_strain_step));
+        if self.iso_step() <= 0.0 || self.iso_step() > 1e-3 {
+            return err(format!("material.iso_strain_step: {} is outside (0, 1e-3]", self.iso_step()));
         }
         if self.iso_table_p_max <= 0.0 {
             return err(format!("material.iso_table_p_max: {} must be positive (Pa)", self.iso_table_p_max));
