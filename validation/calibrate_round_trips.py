@@ -27,7 +27,7 @@ import numpy as np
 from mesosph.calibrate import calibrate
 from mesosph.calibrate.spec import get_path
 from mesosph.calibrate.synthetic import noisy_element_data, noisy_grc
-from mesosph.presets import SAND_H3D, SAND_H3D_SPEC
+from mesosph.presets import SAND_H3D_SPEC, SAND_H3D_V1
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,8 +38,8 @@ ELEMENT_CASES = [
      dict(SAND_H3D_SPEC, kn=1.3e4, kt=1.15e4, phi_g_deg=35.0),
      {"kn": [1e3, 1e6], "kt": [1e2, 1e6], "phi_g_deg": [5, 45]},
      [{"type": "triaxial", "p0": p, "max_axial_strain": 0.1, "strain_step": 1e-4} for p in (5e3, 20e3)], {}),
-    ("3D-H with critical state (SAND_H3D)", SAND_H3D,
-     dict(SAND_H3D, phi_g_deg=20.0, critical_state=dict(SAND_H3D["critical_state"], phi_cs_deg=22.0, n_b=3.0, n_d=8.5)),
+    ("3D-H with critical state (SAND_H3D_V1)", SAND_H3D_V1,
+     dict(SAND_H3D_V1, phi_g_deg=20.0, critical_state=dict(SAND_H3D_V1["critical_state"], phi_cs_deg=22.0, n_b=3.0, n_d=8.5)),
      {"phi_g_deg": [5, 45], "critical_state.phi_cs_deg": [20, 40], "critical_state.n_b": [0.5, 12],
       "critical_state.n_d": [0.5, 12]},
      [{"type": "triaxial", "p0": p, "max_axial_strain": 0.3, "strain_step": 1e-4} for p in (1e3, 5e3, 10e3)],

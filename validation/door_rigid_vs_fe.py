@@ -2,7 +2,10 @@
 stroke, filtered over the runs' window (docs/trapdoor.md "Characteristic states") and raw, on the
 first rigid run's Δ samples.
 
-    python validation/door_rigid_vs_fe.py --rigid RUN [RUN ...] --fe RUN [RUN ...] [--fig FIG]
+    python validation/door_rigid_vs_fe.py --rigid RUN [RUN ...] --fe RUN [RUN ...] [--fig FIG] [--labels A B]
+
+(``--labels``: any two ensembles of one bed, e.g. two sands: ``--rigid`` is the first, ``--fe``
+the second.)
 
 RUN: a run folder, or an archived run of docs/results by its stem (``docs/results/quick``): the
 study's six runs, without their folders,
@@ -101,7 +104,7 @@ def _print(label: str, stats: dict) -> None:
         print(f"  {label}, {name}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max'] + 0.0:.2f} %, mean {v['mean']:.4f}")
 
 
-def figure(rigid, fe, path: Path) -> None:
+def figure(rigid, fe, path: Path, labels: tuple[str, str] = ("rigid door", "FE door")) -> None:
     """Every run's filtered GRC (thin) and each door's ensemble mean (thick), over the stroke
     and over its first 2 %."""
     import matplotlib
@@ -112,7 +115,7 @@ def figure(rigid, fe, path: Path) -> None:
     g = _window(rigid[0][0], 0.0, np.inf, [c[0][-1] for c in rigid + fe])
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
     for ax, xmax in zip(axes, (g[-1], 0.02)):
-        for group, colour, label in ((rigid, "C0", "rigid door"), (fe, "C3", "FE door")):
+        for group, colour, label in ((rigid, "C0", labels[0]), (fe, "C3", labels[1])):
             ys = _on_grid(group, g, 2)
             for y in ys:
                 ax.plot(100 * g, y, color=colour, lw=0.6, alpha=0.45)
@@ -138,10 +141,12 @@ def main() -> None:
     ap.add_argument("--rigid", type=Path, nargs="+", required=True, help="runs of the bed with the rigid door")
     ap.add_argument("--fe", type=Path, nargs="+", required=True, help="runs of the bed with the FE door")
     ap.add_argument("--fig", type=Path, help="write the filtered curves and the two means (PNG and PDF)")
+    ap.add_argument("--labels", nargs=2, default=("rigid door", "FE door"),
+                    help="names of the two ensembles (any two ensembles of one bed: e.g. two sands)")
     a = ap.parse_args()
     rigid, fe = curves(a.rigid), curves(a.fe)
     if a.fig:
-        figure(rigid, fe, a.fig)
+        figure(rigid, fe, a.fig, tuple(a.labels))
     grid = rigid[0][0]
     named = dict(zip(a.rigid + a.fe, rigid + fe))
     pairs = list(itertools.product(a.rigid, a.fe)) + list(itertools.combinations(a.rigid, 2)) \
@@ -150,7 +155,7 @@ def main() -> None:
         print(f"{p0.name} vs {p1.name}")
         for start, stop, label in RANGES:
             _print(label, differences(named[p0], named[p1], grid, start, stop))
-    print(f"ensemble means: {len(fe)} FE against {len(rigid)} rigid runs (filtered)")
+    print(f"ensemble means: {len(fe)} {a.labels[1]} against {len(rigid)} {a.labels[0]} runs (filtered)")
     for start, stop, label in RANGES:
         v = ensemble_difference(rigid, fe, grid, start, stop)
         print(f"  {label}: max |Δρ| = {v['max']:.3f} at Δ = {100 * v['Delta_at_max'] + 0.0:.2f} % "

@@ -19,12 +19,18 @@ _SAND_DP = {"type": "drucker_prager", "density": 1600.0, "young": 10e6, "poisson
 SAND_H3D_SPEC = {"type": "h3d", "density": 1600.0, "kn": 5.0e3, "kt": 2.5e3, "phi_g_deg": 30.0, "alpha0_deg": 60.0,
                  "grain_diameter": 1.0e-3, "g2": 0, "quadrature": [8, 4, 4]}
 
-#: the trapdoor sand of docs/calibration.md: a dense sand with a critical state (φ_cs = 32°,
-#: φ_peak 45–40° and peak dilatancy 19–14° at 1–5 kPa, critical by 20–30 % axial strain)
+#: the hand-calibrated trapdoor sand of issue 13 (sessions 17–21): the sand of the study tables of
+#: docs/trapdoor.md made before session 22 (with ``"iso_strain_step": 2e-6`` for their numerics)
 SAND_H3D_V1 = {**SAND_H3D_SPEC, "kn": 7.0e3, "kt": 3.5e3,
                "critical_state": {"void_ratio": 0.70, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0,
                                   "phi_cs_deg": 32.0, "n_b": 5.0, "n_d": 6.0, "a_d": 1.0}}
-SAND_H3D = SAND_H3D_V1
+
+#: the trapdoor sand of every preset: ``mesosph calibrate examples/calibrate_sand_properties.toml``
+#: (Bolton's φ_max and ψ_max at 1–10 kPa and a dense and a loose sample; docs/calibration.md), its
+#: fitted values rounded to within a tenth of their standard errors (φg 30.0423 ± 0.020, φ_cs 31.9542 ±
+#: 0.14, n_b 5.244 ± 0.36, n_d 12.22 ± 1.9): φ_peak 45.5 → 38.0° and ψ_peak 22.5 → 14.0° at 1 → 10 kPa
+SAND_H3D = {**SAND_H3D_V1, "phi_g_deg": 30.042,
+            "critical_state": {**SAND_H3D_V1["critical_state"], "phi_cs_deg": 31.95, "n_b": 5.24, "n_d": 12.2}}
 
 
 def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, material: dict | None = None, **scenario) -> dict:

@@ -5,6 +5,7 @@ model, and bad input."""
 import copy
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -37,7 +38,7 @@ def test_measures_of_a_curve_known_in_closed_form():
 
 
 def _sand(ev: float, **cs) -> dict:
-    m = copy.deepcopy(SAND_H3D)
+    m = copy.deepcopy(SAND_H3D_V1)
     m["critical_state"].update(void_ratio=ev, **cs)
     return m
 
@@ -49,7 +50,7 @@ FREE = {"critical_state.phi_cs_deg": [20.0, 40.0], "critical_state.n_b": [0.5, 1
 
 
 def test_round_trip_on_properties_of_a_dense_and_a_medium_sample(tmp_path):
-    """φcs, n_b and n_d of the trapdoor sand come back within 3 % from 25–50 % off, fitted to the
+    """φcs, n_b and n_d of the hand-calibrated trapdoor sand (SAND_H3D_V1) come back within 3 % from 25–50 % off, fitted to the
     peak angle, the largest dilatancy angle and the end angle of two samples at 1 kPa (made by
     the model, each target moved by 0.1°)."""
     rows = {"output_every": rows_every(TEST)}  # as the fit's tests
@@ -62,7 +63,7 @@ def test_round_trip_on_properties_of_a_dense_and_a_medium_sample(tmp_path):
     start = _sand(0.70, phi_cs_deg=24.0, n_b=3.0, n_d=9.0)
     res = calibrate({"material": start, "fit": {"free": list(FREE), "bounds": FREE}, "property": props},
                     tmp_path, progress=False)["element_fit"]
-    true = SAND_H3D["critical_state"]
+    true = SAND_H3D_V1["critical_state"]
     for key, p in res["parameters"].items():
         want = true[key.split(".")[1]]
         assert 0.25 <= abs(p["start"] / want - 1.0) <= 0.5, key
@@ -178,3 +179,39 @@ def test_a_fit_of_element_tests_not_converged_in_the_strain_step_is_flagged():
     peak = check["samples"][0]["measures"]["peak_friction_deg"]
     assert peak["step"] == pytest.approx(43.6, abs=0.2) and abs(peak["refined"] - peak["step"]) < 0.2
     assert check["converged"] and not warnings
+
+
+def test_the_presets_sand_is_the_properties_calibrations_fit(root):
+    """presets.SAND_H3D is examples/calibrate_sand_properties.toml's fit (its fitted.toml, checked
+    in beside it): every free parameter within a tenth of its standard error, every other key the
+    start's; and the preset meets the file's targets as the fit did (cost 11.14 at the fitted
+    values: within 2 %)."""
+    import tomllib
+
+    from mesosph.calibrate import load_calibration
+    from mesosph.calibrate.elementfit import Problem
+
+    text = (root / "examples" / "calibrate_sand_properties.fitted.toml").read_text()
+    fitted = tomllib.loads(text)["material"]
+    std = {k: float(v) for k, v in re.findall(r"^#\s+(\S+) = \S+ ± (\S+)$", text, flags=re.M)}
+    cal = load_calibration(root / "examples" / "calibrate_sand_properties.toml")
+    assert sorted(std) == sorted(p.key for p in cal.params)
+
+    def get(d, key):
+        for part in key.split("."):
+            d = d[part]
+        return d
+
+    for key, se in std.items():
+        assert abs(get(SAND_H3D, key) - get(fitted, key)) <= 0.1 * se, key
+    for key in ("kn", "kt", "alpha0_deg", "critical_state.void_ratio", "critical_state.e_gamma",
+                "critical_state.lambda_c", "critical_state.xi", "critical_state.a_d"):
+        assert get(SAND_H3D, key) == get(fitted, key) == get(cal.material, key), key
+    d = tomllib.loads((root / "examples" / "calibrate_sand_properties.toml").read_text())
+    d["material"] = copy.deepcopy(SAND_H3D)
+    prob = Problem(parse_calibration(d))
+    try:
+        r = prob.residuals(prob.start())
+    finally:
+        prob.close()
+    assert 0.5 * float(r @ r) == pytest.approx(11.14, rel=0.02)

@@ -1,7 +1,7 @@
 //! One 3D-H update over 20,000 particles × 128 frames ((8, 4, 4), A-only storage), in parallel
 //! over particles with rayon (`par_chunks_mut` on the double-buffered state). Throughput is
 //! reported in frame updates per second. Two variants: the spec's model (isotropic states at
-//! 2–100 kPa, a little shear), and the trapdoor sand with its critical state (`SAND_H3D`) in
+//! 2–100 kPa, a little shear), and the hand-calibrated trapdoor sand with its critical state (`SAND_H3D_V1`) in
 //! sheared states (0–10 % of isochoric compression at 5 kPa, so that the rearrangement
 //! mechanism carries the loading shear). Run briefly:
 //! `cargo bench -p mesosph-core --bench h3d -- --warm-up-time 1 --measurement-time 5`

@@ -8,7 +8,8 @@ use mesosph_core::material::element_test::{run_element_test, Curve, ElementTestS
 use mesosph_core::material::h3d::CriticalState;
 use mesosph_core::material::{Constitutive, H3d, H3dParams};
 
-/// The trapdoor sand of `python/mesosph/presets.py` (`SAND_H3D`) with initial void ratio `e`.
+/// The hand-calibrated trapdoor sand of issue 13 (`SAND_H3D_V1` of `python/mesosph/presets.py`; the
+/// presets now use its calibrated successor `SAND_H3D`, n_d 12.2) with initial void ratio `e`.
 fn sand(e: f64) -> H3d {
     let cs: CriticalState = serde_json::from_value(serde_json::json!({
         "void_ratio": e, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0,
