@@ -2,8 +2,7 @@
 # The seed's trapdoor study with the sand of docs/calibration.md (issue 13 §3): every run of the
 # tables of docs/trapdoor.md. Since session 22 the presets (quick, quick-*, pn11550, pn27202, hb2) run the
 # calibrated SAND_H3D; the soils and slab sweeps carry the hand-calibrated V1 of the tables made before.
-# Every run of the
-# tables of docs/trapdoor.md, one after the other, each on all cores. About 10–11 h on 2 cores (the slab series alone about 3.5 h, hb2 2.5 h).
+# One run after the other, each on all cores. About 10–11 h on 2 cores (the slab series alone about 3.5 h, hb2 2.5 h).
 #   bash validation/trapdoor_study.sh [RUNS_DIR]        # default runs/study; skips finished runs
 # Each step is resumable: a killed run continues from its checkpoint when the script is started again.
 set -u
