@@ -1,4 +1,5 @@
-"""Every example file in examples/ is a valid case (or element-test case, sweep, or calibration) and
+"""Every example file in examples/ is a valid case (or element-test case, sweep, calibration, or a
+calibration's fitted [material] table) and
 resolves to a runnable world; the examples that run in seconds are run elsewhere in the suite
 (column: test_config.py; sweep_column: test_sweep.py; collapse at coarse Δx: test_runner.py)."""
 
@@ -31,6 +32,12 @@ def test_example_is_valid_and_builds(path):
         from mesosph.elementtest import load_element_case
 
         assert load_element_case(path).material.type
+        return
+    if set(data) == {"material"}:  # a calibration's fitted.toml: a [material] table to paste into a case
+        from mesosph.calibrate.spec import check_material
+
+        check_material(data["material"])
+        assert data["material"]["type"]
         return
     from mesosph import load_case
     from mesosph.scenarios import build
