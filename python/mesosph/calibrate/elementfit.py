@@ -174,9 +174,11 @@ class Problem:
             base, r = r[0], r[1:]
         return np.stack([(r[j] - base) / h[j] for j in range(len(u))], axis=1)
 
-    def model_curves(self, u: np.ndarray) -> list[dict | None]:
+    def model_curves(self, u: np.ndarray, refine: float = 1.0) -> list[dict | None]:
+        """Every sample's test of parameter set ``u`` (strain steps divided by ``refine``)."""
         m = self.material(u)
-        return list(self.pool.map(lambda c: model_curve(c.material(m), c.test), self.samples))
+        test = (lambda c: c.test) if refine == 1.0 else (lambda c: refined(c.test, refine))
+        return list(self.pool.map(lambda c: model_curve(c.material(m), test(c)), self.samples))
 
 
 @dataclass
@@ -312,12 +314,12 @@ def strain_step_check(prob: Problem, u: np.ndarray, models: list[dict | None], l
                       factor: float = 5.0, curve_limit: float = 0.05) -> tuple[dict, list[str]]:
     """Every test of the fitted parameter set again at its strain step / ``factor``: how far each
     sample's scaled residual moves (a property's in tolerances of its measures, a curve's RMS in its
-    quantities' ranges). A sample that moves by more than ``limit`` (a curve: ``curve_limit``) was fitted with an element test that is not converged in the strain step
-    (the 3D-H sand's peak can jump between two branches as the step changes, docs/calibration.md),
+    quantities' ranges). A sample that moves by more than ``limit`` (a curve: ``curve_limit``) was
+    fitted with an element test that is not converged in the strain step (the 3D-H sand's peak can
+    jump between two branches as the step changes, docs/calibration.md),
     and a fit made of such tests describes the integration, not the material: a warning names it
     and its largest change. Halving the step is not enough: the branch a step picks is erratic."""
-    m = prob.material(u)
-    fines = list(prob.pool.map(lambda c: model_curve(c.material(m), refined(c.test, factor)), prob.samples))
+    fines = prob.model_curves(u, refine=factor)
     n_curves = len(prob.curves)
     rows, warnings, cost_fine = [], [], 0.0
     for i, (c, full, fine) in enumerate(zip(prob.samples, models, fines)):

@@ -5,6 +5,7 @@
 
 use super::hexagon::{hex_step, Hex, HexConsts};
 use super::model::H3d;
+use super::params::ISO_STEP_SPEC;
 use crate::math::Sym3;
 
 /// Mean pressure of an isotropic state (A ≡ B, all frames equal), from Love–Weber:
@@ -59,7 +60,7 @@ impl IsoTable {
     /// Integrate from the virgin state until p ≥ `p_max` (steps and storage as the type says;
     /// stride = round(2·10⁻⁶ / step), at least 1).
     pub fn build(hc: &HexConsts, alpha0: f64, v0: Option<f64>, l1_0: f64, l2_0: f64, step: f64, p_max: f64) -> IsoTable {
-        let mut t = IsoTable { step, stride: ((2.0e-6 / step).round() as usize).max(1), pts: Vec::new() };
+        let mut t = IsoTable { step, stride: ((ISO_STEP_SPEC / step).round() as usize).max(1), pts: Vec::new() };
         let mut cur = IsoPoint { hex: Hex::virgin(hc.dg, alpha0), l1: l1_0, l2: l2_0, j: 1.0, p: 0.0 };
         t.pts.push(cur);
         let mut strain = 0.0; // at most 0.5 of strain per component (as before: 0.5 / step steps)
@@ -88,7 +89,7 @@ impl IsoTable {
         if q.p < ISO_FINE_P_MAX {
             self.step
         } else {
-            self.step.max(2.0e-6)
+            self.step.max(ISO_STEP_SPEC)
         }
     }
 
