@@ -686,3 +686,36 @@ fn simd_variants_bit_identical() {
         }
     }
 }
+
+// ---- the frame loop's precision against the f64 kernel before its division-free predictor ----
+#[test]
+fn kernel_keeps_the_f64_reference_curves() {
+    use mesosph_core::material::h3d::reference_curves::{cases, curve};
+    use rayon::prelude::*;
+    let p = format!("{}/../../data/3dh/kernel_f64_reference.csv", env!("CARGO_MANIFEST_DIR"));
+    let txt = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{p}: {e}"));
+    let mut reference: std::collections::BTreeMap<String, Vec<[f64; 3]>> = Default::default();
+    for l in txt.lines().skip(1) {
+        let (name, rest) = l.split_once(',').unwrap();
+        let v: Vec<f64> = rest.split(',').map(|x| x.parse().unwrap()).collect();
+        reference.entry(name.to_string()).or_default().push([v[0], v[1], v[2]]);
+    }
+    let cs = cases();
+    assert_eq!(cs.len(), reference.len());
+    let curves: Vec<_> = cs.par_iter().map(curve).collect();
+    for (c, k) in cs.iter().zip(&curves) {
+        let r = &reference[&c.name];
+        assert_eq!(k.rows.len(), r.len(), "{}: rows", c.name);
+        let ev_range = r.iter().map(|x| x[2].abs()).fold(0.0, f64::max);
+        let (mut dq, mut dv) = (0.0f64, 0.0f64);
+        for (row, x) in k.rows.iter().zip(r) {
+            assert!((row.eps_axial - x[0]).abs() < 1e-12, "{}: the same strain path", c.name);
+            if x[0] >= 0.005 {
+                dq = dq.max((row.q_over_p - x[1]).abs() / x[1].abs());
+            }
+            dv = dv.max((row.eps_vol - x[2]).abs() / ev_range);
+        }
+        println!("MEASURE h3d.kernel_precision.{}.q_over_p={dq:e} eps_vol={dv:e} target='< 0.5 %'", c.name);
+        assert!(dq < 5e-3 && dv < 5e-3, "{}: q/p {dq:e}, εv {dv:e} of the f64 reference", c.name);
+    }
+}

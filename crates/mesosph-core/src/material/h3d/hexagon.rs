@@ -99,6 +99,16 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn solve3(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f64, b3: f64) -> (f64, f64, f64, f64) {
+    let (nd, ne, na, det) = solve3_scaled(d, c, s, r1, r2, r3, l1, l2, b3);
+    let inv = 1.0 / det;
+    (nd * inv, ne * inv, na * inv, det)
+}
+
+/// [`solve3`] without the division: (|D| δd1, |D| δd2, |D| δα1, |D|), the numerators of
+/// Cramer's rule (the predictor's Mohr–Coulomb test needs only their signs and ratios).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn solve3_scaled(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f64, b3: f64) -> (f64, f64, f64, f64) {
     let dc2 = 2.0 * d * c;
     let ds2 = 2.0 * d * s;
     let s2 = 2.0 * s;
@@ -106,11 +116,10 @@ pub fn solve3(d: f64, c: f64, s: f64, r1: f64, r2: f64, r3: f64, l1: f64, l2: f6
     // det = 2dc r1 − 4d r2 − 2s r3, written with fused multiply–adds.
     let a = dc2.mul_add(r1, -(s2 * r3));
     let det = (-d4).mul_add(r2, a);
-    let inv = 1.0 / det;
-    let dd = (-dc2 * r2).mul_add(l1, (-ds2.mul_add(r2, r3)).mul_add(l2, dc2 * b3)) * inv;
-    let de = a.mul_add(l1, (2.0 * c).mul_add(r3, ds2 * r1).mul_add(l2, -d4 * b3)) * inv;
-    let da = (s2 * r2).mul_add(l1, (-2.0 * c).mul_add(r2, r1).mul_add(l2, -s2 * b3)) * inv;
-    (dd, de, da, det)
+    let nd = (-dc2 * r2).mul_add(l1, (-ds2.mul_add(r2, r3)).mul_add(l2, dc2 * b3));
+    let ne = a.mul_add(l1, (2.0 * c).mul_add(r3, ds2 * r1).mul_add(l2, -d4 * b3));
+    let na = (s2 * r2).mul_add(l1, (-2.0 * c).mul_add(r2, r1).mul_add(l2, -s2 * b3));
+    (nd, ne, na, det)
 }
 
 /// Love–Weber sums of one hexagon (Eq. 16): S_nn = 4 N1 d1 c² + 4 T1 d1 c s + 2 N2 d2,
@@ -147,11 +156,14 @@ pub fn hex_predict(k: &HexConsts, h: Hex, dlp: f64, dlq: f64) -> f64 {
     // Row 3 of §5.5; an open contact 1 replaces it by (0, 1, 0 | 0) (§6).
     let r2 = sel(act1, -kn2, 1.0);
     let base3 = n * s - t * c;
-    // 1. Elastic predictor (A, B, C) = (0, kt d1, 0).
-    let (dd0, _, da0, _) = solve3(d, c, s, kn1 * c, r2, sel(act1, base3 - sg * kt1 * d, 0.0), dlp, dlq, 0.0);
-    // 2. Trial forces and the Mohr–Coulomb test (seed Appendix 2); ξ = +1 at T_tr = 0.
-    let ntr = n - kn1 * dd0;
-    let ttr = t + kt1 * d * da0;
+    // 1. Elastic predictor (A, B, C) = (0, kt d1, 0), as Cramer's numerators: |D| δd1, |D| δα1.
+    let (ndd, _, nda, det) = solve3_scaled(d, c, s, kn1 * c, r2, sel(act1, base3 - sg * kt1 * d, 0.0), dlp, dlq, 0.0);
+    // 2. Trial forces N_tr = N − kn δd1, T_tr = T + kt d1 δα1 and the Mohr–Coulomb test (seed
+    // Appendix 2), all scaled by |det| > 0 (signs and the ratio |T|/N unchanged): no division.
+    // ξ = +1 at T_tr = 0.
+    let g = sel(det >= 0.0, 1.0, -1.0);
+    let ntr = g * n.mul_add(det, -kn1 * ndd);
+    let ttr = g * t.mul_add(det, kt1 * d * nda);
     let slide = act1 & (ntr > 0.0) & (ttr.abs() >= k.mu * ntr);
     sel(slide, sel(ttr >= 0.0, 1.0, -1.0), 0.0)
 }
@@ -183,9 +195,10 @@ pub fn hex_correct(k: &HexConsts, h: Hex, dlp: f64, dlq: f64, code: f64) -> (Hex
     let a2 = da * da;
     let cd = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0)));
     let sd = da * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0)));
-    // cos(α + δα); sin α follows as √(1 − cos²α) (α ∈ [45°, 90°], see layout.rs).
-    let c_new = c * cd - s * sd;
-    let s_new = (1.0 - c_new * c_new).max(0.0).sqrt();
+    // (cos, sin)(α + δα) by the rotation; the stored cos α gives sin α = √(1 − cos²α) at the
+    // next step (α ∈ [45°, 90°], see layout.rs), so one square root per step.
+    let c_new = c.mul_add(cd, -(s * sd));
+    let s_new = s.mul_add(cd, c * sd);
     let n_new = k.kn * (k.dg - d_new).max(k.gap_min);
     let t_slide = sel(k.keep_c != 0.0, xi * k.mu * n_new, t - a1 * dd);
     let t_el = t + kt1 * d * da;

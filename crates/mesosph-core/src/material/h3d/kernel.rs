@@ -41,9 +41,13 @@ struct Acc {
 }
 
 impl Acc {
+    #[inline(always)]
     fn new() -> Acc {
         Acc { s: [[0.0; CH]; 6], slide: [0.0; CH], open: [0.0; CH], col: [0.0; CH] }
     }
+    /// Inlined into the SIMD variants of the update (a call compiled for the baseline target
+    /// cost 3 % of it).
+    #[inline(always)]
     fn finish(&self, scale: f64, fscale: f64) -> PointSums {
         // pairwise, in a fixed order (lanes k and k + n/2 first): log₂ CH dependent additions
         // instead of CH

@@ -11,6 +11,7 @@
 //! * [`mesostress`]: σ̃n^I(φ), σ̃t^I(φ) of one point (§10).
 //! * [`plastic_strain`]: the host's equivalent plastic strain increment (issue 5, item 5).
 //! * [`critical_state`]: the critical-state extension (rearrangement mechanism).
+//! * [`reference_curves`]: the triaxial curves a kernel change must keep (its precision check).
 //! * [`bench`]: the update benchmark's batches of states (`cargo bench --bench h3d`, `mesosph bench h3d`).
 //!
 //! # References
@@ -34,6 +35,7 @@ pub mod mesostress;
 pub mod model;
 pub mod params;
 pub mod plastic_strain;
+pub mod reference_curves;
 
 pub use initial::{init_isotropic_analytic, init_k0, init_k0_many};
 pub use mesostress::{meso_stress, MesoProfile};
