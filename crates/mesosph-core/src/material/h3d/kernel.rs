@@ -19,8 +19,7 @@ use super::model::H3d;
 use super::params::Storage;
 use crate::math::Sym3;
 
-/// Frames per chunk (= block of the state layout). 16 was measured about 10 % faster out of
-/// cache than 32 (and 8 twice as slow) on the project machine.
+/// Frames per chunk (= block of the state layout): four AVX-512 vectors per field.
 pub const CH: usize = 32;
 
 /// Result of one point update: S = Σ_k w_k (…) (unnormalised, compression positive) and the

@@ -7,7 +7,7 @@
 //! ([`encode_c`]); sin α = √(1 − cos²α) is exact on the admissible range 45° ≤ α ≤ 90°
 //! (sin α ≥ 1/√2), which the collapse rule enforces (§6).
 //!
-//! The frames are cut into blocks of CH = 16 (the last one may be shorter); block b holds,
+//! The frames are cut into blocks of CH = 32 (the last one may be shorter); block b holds,
 //! for its `len` frames, field 0 × len, field 1 × len, …, so the values of one field are
 //! contiguous within a block (vectorised loop) and the kernel walks
 //! the point's state strictly sequentially (one read stream and one write stream; the plain
