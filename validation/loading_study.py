@@ -54,6 +54,11 @@ LOADINGS = {
     "f2-5": {"scenario.door_schedule": [[0.0, 2.0], [0.02, 2.0], [0.06, 5.0]], "sph.cfl": 0.4},
     "f1-4": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.04, 4.0]], "sph.cfl": 0.4},
     "x2-f-cfl4": {"scenario.door_schedule": [[0.0, 2.0]], "sph.cfl": 0.4},
+    # 2× to Δ 2 %, then one constant acceleration to the end of the stroke ("accel" is a1: its
+    # 5.203× from a = 0.01 g exactly, tests/test_door_accel.py): 5.2× at Δ 20 % is
+    # a ≈ 0.01 g for the presets' door (B = 147 mm, 15 mm/s), 3.9× is a ≈ 0.005 g
+    "a1": {"scenario.door_schedule": [[0.0, 2.0], [0.02, 2.0], [0.2, 5.2]], "sph.cfl": 0.4},
+    "a05": {"scenario.door_schedule": [[0.0, 2.0], [0.02, 2.0], [0.2, 3.9]], "sph.cfl": 0.4},
 }
 #: Δ samples of the comparison (the first 0.5 % is the door's smooth start)
 GRID = np.linspace(0.0, 0.2, 801)

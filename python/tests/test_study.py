@@ -8,6 +8,7 @@ door at 5× the quick preset's speed to 6 % of B: about 25 s on two workers.
 """
 
 import json
+import math
 import logging
 import shutil
 
@@ -24,7 +25,7 @@ from mesosph.study import (
     seed_study,
     seed_trends,
 )
-from mesosph.study.extract import Extract
+from mesosph.study.extract import SLUG, Extract
 from mesosph.study.report import load_study, study_content
 from mesosph.sweep import SweepError
 from mesosph.sweep.spec import flatten
@@ -243,6 +244,24 @@ def test_trend_verdicts_follow_their_rules():
             e.meta["states"]["Δ = 10 %"]["sigma_z_min_I_height_over_B"] = None
     t = {x.key: x for x in seed_trends(ex)}
     assert t["sigma_min_height"].verdict == DISAGREES and ": none" in t["sigma_min_height"].measured
+
+
+def test_surface_share_is_the_door_volume_balance():
+    from mesosph.post.states import THREE_STATES
+    from mesosph.study.trends import surface_share
+
+    e = fake("slab-1-20", 1.0, 20.0)
+    assert math.isnan(surface_share(e, THREE_STATES[0]))  # no map: no number
+    # a map on 0.7 m in 70 bins: the top layer settles with the door over B = 0.15 m (share 1), then
+    # by half over 0.3 m (share 1 again: a wider, shallower trough holds the same volume), then 0.6
+    e.arrays["grid_x_edges"], e.arrays["grid_z_edges"] = np.linspace(0.0, 0.7, 71), np.linspace(0.0, 0.15, 11)
+    for st, (bins, u) in zip(THREE_STATES, [(range(28, 43), 1.0), (range(20, 50), 0.5), (range(28, 43), 0.6)]):
+        m = np.full((70, 10), np.nan)
+        m[:, :7] = 0.2  # the map's top is the top layer of each column (NaN above it)
+        m[:, 6] = 0.0
+        m[list(bins), 6] = u
+        e.arrays[f"{SLUG[st]}__grid_uz_norm"] = m
+    assert [surface_share(e, st) for st in THREE_STATES] == pytest.approx([1.0, 1.0, 0.6], abs=1e-9)
 
 
 def test_the_docs_result_page_is_what_the_script_makes_of_the_committed_extracts(root):

@@ -715,7 +715,7 @@ fn kernel_keeps_the_f64_reference_curves() {
             }
             dv = dv.max((row.eps_vol - x[2]).abs() / ev_range);
         }
-        println!("MEASURE h3d.kernel_precision.{}.q_over_p={dq:e} eps_vol={dv:e} target='< 0.5 %'", c.name);
+        println!("{}: max relative Δ(q/p) {dq:.2e}, max Δεv {dv:.2e} of the largest |εv| (< 0.5 %)", c.name);
         assert!(dq < 5e-3 && dv < 5e-3, "{}: q/p {dq:e}, εv {dv:e} of the f64 reference", c.name);
     }
 }

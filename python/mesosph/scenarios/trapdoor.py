@@ -280,15 +280,38 @@ QS_FROM_DELTA = 0.01
 #: on ensembles of realisations against the seed's constant speed (docs/performance.md "Loading")
 SCHEDULES = {"seed": [(0.0, 1.0)], "fast": [(0.0, 2.0), (0.02, 2.0), (0.06, 5.0)]}
 
+#: the ``"accel"`` schedule: twice the seed's speed to Δ = 2 %, then one constant acceleration
+#: ACCEL_G · g to the end of the stroke. A door that accelerates at a takes a share of the load of
+#: the soil that follows it, ≈ (a/g) × that soil's weight, off the door while it accelerates and
+#: gives it back when it stops: the `"fast"` schedule's 0.04 g from 2 % to 6 % lowers the mean curve
+#: by 0.02 and overshoots by 0.03 after it; at 0.01 g the ensemble-mean curve stays within 0.01 of
+#: the seed's over 91 % of the stroke, for 16 % more steps than "fast" (docs/trapdoor.md "Loading")
+ACCEL_G = 0.01
+ACCEL_FROM = 0.02
+
+
+def accel_schedule(v_base: float, B: float, stroke_over_b: float, g: float = 9.81) -> list[tuple[float, float]]:
+    """The ``"accel"`` schedule for a base speed ``v_base`` (m/s) and door width ``B`` (m):
+    [(0, 2), (Δ1, 2), (stroke, f)] with f² = 4 + 2 a (stroke − Δ1) B / v², a = ACCEL_G · g (the
+    constant acceleration of the last piece, `Loading.build`)."""
+    if stroke_over_b <= ACCEL_FROM:
+        return [(0.0, 2.0)]
+    f = math.sqrt(4.0 + 2.0 * ACCEL_G * g * (stroke_over_b - ACCEL_FROM) * B / v_base**2)
+    return [(0.0, 2.0), (ACCEL_FROM, 2.0), (stroke_over_b, f)]
+
 
 def door_loading(case: Case, B: float, H: float) -> Loading:
     """The door's velocity curve: a smooth start over ``ramp_time`` (default ``ramp_periods``
     periods 4H/c_s of the bed, c_s from the material's small-strain shear modulus at the bed's
     mid-depth stress), then ``door_schedule`` in Δ = δ/B, every speed × ``time_scale``."""
     sc = case.scenario
-    sched = SCHEDULES[sc.door_schedule] if isinstance(sc.door_schedule, str) else sc.door_schedule
+    v = sc.door_speed * sc.time_scale
+    if sc.door_schedule == "accel":
+        sched = accel_schedule(v, B, sc.stroke_over_b, abs(case.gravity[2]))
+    else:
+        sched = SCHEDULES[sc.door_schedule] if isinstance(sc.door_schedule, str) else sc.door_schedule
     ramp = sc.ramp_time if sc.ramp_time is not None else sc.ramp_periods * bed_period(case, H)
-    return Loading.build(sc.door_speed * sc.time_scale, sched, B, ramp)
+    return Loading.build(v, sched, B, ramp)
 
 
 def loading_summary(case: Case, load: Loading, B: float) -> dict:

@@ -171,6 +171,20 @@ def _patterns(e: Extract) -> str:
                      for st in THREE_STATES)
 
 
+def surface_share(e: Extract, state: str) -> float:
+    """The share of the door's volume that reaches the surface at ``state``: the top layer's
+    Uz/δz of the binned mid-plane map integrated along x, over B. The bed's sides and base are
+    fixed, so 1 − share is the bed's volume growth (dilation) per unit of the door's volume;
+    NaN without a map."""
+    try:
+        uz = e.grid(state, "uz_norm")
+    except KeyError:
+        return math.nan
+    dx = np.diff(np.asarray(e.arrays["grid_x_edges"], float))
+    top = np.array([c[np.flatnonzero(np.isfinite(c))[-1]] if np.isfinite(c).any() else 0.0 for c in uz])
+    return float(np.sum(top * dx) / e.geometry.B)
+
+
 def pattern_shallow(ex) -> Trend:
     e = _fig_run(ex, 1.0)
     claim, src = "H/B = 1: the active zone reaches the surface, a trapezoid, when the door has moved little", "§5, Fig. 10; conclusion 2"
@@ -181,7 +195,11 @@ def pattern_shallow(ex) -> Trend:
         return Trend("pattern_hb1", claim, src, "no run at H/B = 1", NOT_MEASURED, rule)
     st = e.state(MAX_ARCHING)
     v = AGREES if st["pattern"] == "trapezoid" else PARTLY if (st["surface_settlement_ratio"] or 0) >= 0.5 else DISAGREES
-    return Trend("pattern_hb1", claim, src, f"{e.name}: {_patterns(e)}", v, rule)
+    shares = [surface_share(e, s) for s in THREE_STATES]
+    vol = ("; the surface trough holds " + ", ".join(fixed(x, 2) for x in shares) + " of the door's volume at the three "
+           "states (the rest is the bed's dilation)") if all(_finite(x) for x in shares) else ""
+    return Trend("pattern_hb1", claim, src, f"{e.name}: {_patterns(e)}{vol}", v, rule,
+                 {"surface_share": dict(zip(THREE_STATES, shares))})
 
 
 def pattern_middle(ex) -> Trend:
