@@ -14,7 +14,7 @@ BENCH_H3D = "bench_h3d.json"
 H3D_F32 = "h3d_f32_state.json"
 BENCH_COMPARE = "bench_compare.json"
 BENCH_PEER = "bench_peer.json"
-LOADING = ("loading/quick.json", "loading/quick-hb4.json")
+LOADING = ("loading/quick.json", "loading/quick-hb4.json", "loading/quick-box.json")
 WHOLE_RUNS = "whole_runs.json"
 
 _VARIANT = {"update_20k_particles_8x4x4": "the spec's model", "update_20k_particles_8x4x4_critical_state": "with its critical state (the presets' sand)"}

@@ -243,7 +243,9 @@ impl CsConsts {
     /// Critical void ratio e_c(p) (CS1), p in Pa (compression positive).
     #[inline]
     pub fn e_c(&self, p: f64) -> f64 {
-        self.e_gamma - self.lambda_c * (p.max(0.0) / self.p_ref).powf(self.xi)
+        let x = p.max(0.0) / self.p_ref;
+        // ξ = 1 (the presets' sand) without the call: pow(x, 1) = x exactly
+        self.e_gamma - self.lambda_c * if self.xi == 1.0 { x } else { x.powf(self.xi) }
     }
 
     /// Void ratio of a point from J0 (initial state against the virgin one) and the host J (CS1).
