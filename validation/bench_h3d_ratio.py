@@ -4,9 +4,11 @@
 
 Builds the `h3d` criterion bench of both trees (`cargo bench --no-run`), then runs them one after
 the other `--rounds` times (this, other, other, this, …) and reads each run's median from
-criterion's `estimates.json`; also this tree's update on a batch of 1,000 points (it fits in the
+criterion's `estimates.json`; the figures are each tree's fastest round (noise on a shared
+machine only adds time), the ratio of the medians over the rounds is kept beside them; also this
+tree's update on a batch of 1,000 points (it fits in the
 caches: against the 20,000 points it tells whether the update waits for memory). Writes the
-medians over the rounds, the ratios (other / this time) and the provenance of both trees.
+fastest and the median times, the ratios (other / this time) and the provenance of both trees.
 The benches' names are those of both versions: `update_20k_particles_8x4x4` (the spec's model) and
 `…_critical_state` (the trapdoor sand); this version times the update in place (as the stepper
 does it), the older one with two buffers (as its stepper did).
@@ -74,16 +76,21 @@ def main(argv=None) -> int:
            "this": {"git_hash": git(here, "rev-parse", "--short", "HEAD"), "dirty": bool(git(here, "status", "--porcelain", "-uno"))},
            "other": {"git_hash": git(trees["other"], "rev-parse", "--short", "HEAD")},
            "variants": {}}
+    # the fastest round of each tree: on a shared machine noise only adds time, so the minimum
+    # estimates each build's own speed; the medians' ratio is kept beside it
+    res["statistic"] = "fastest of the rounds"
     for v in VARIANTS:
-        t_this, t_other = statistics.median(times["this"][v]), statistics.median(times["other"][v])
-        t_small = statistics.median(small[v])
+        t_this, t_other = min(times["this"][v]), min(times["other"][v])
+        m_this, m_other = statistics.median(times["this"][v]), statistics.median(times["other"][v])
+        t_small = min(small[v])
         res["variants"][v] = {
-            "this_s": t_this, "other_s": t_other, "ratio": t_other / t_this,
+            "this_s": t_this, "other_s": t_other, "ratio": t_other / t_this, "median_ratio": m_other / m_this,
             "this_frame_updates_per_s": 20_000 * frames / t_this, "other_frame_updates_per_s": 20_000 * frames / t_other,
             "this_1000_points_frame_updates_per_s": 1_000 * frames / t_small,
             "all": {"this": times["this"][v], "other": times["other"][v], "this_1000_points": small[v]},
         }
-        print(f"{v}: {t_this * 1e3:.2f} ms against {t_other * 1e3:.2f} ms: {t_other / t_this:.2f}x")
+        print(f"{v}: {t_this * 1e3:.2f} ms against {t_other * 1e3:.2f} ms: {t_other / t_this:.2f}x "
+              f"(medians {m_other / m_this:.2f}x)")
     sys.path.append(str(here / "python"))
     from mesosph.provenance import provenance
 

@@ -29,7 +29,13 @@ def bench_h3d(data: dict) -> str:
                      sci(v["this_1000_points_frame_updates_per_s"])))
     head = ("3D-H update", "this build", f"git {data['other']['git_hash']}", "speed-up", "frame-updates/s",
             f"frame-updates/s (git {data['other']['git_hash']})", "frame-updates/s, 1,000 points")
-    return (md_table(head, rows) + f"\nMedians of {data['rounds']} alternating rounds.\n\n"
+    if data.get("statistic") == "fastest of the rounds":
+        med = ", ".join(f"{v['median_ratio']:.2f}×" for v in data["variants"].values())
+        note = (f"Each build's fastest of {data['rounds']} alternating rounds (criterion medians; on a shared machine "
+                f"noise only adds time); the ratios of the rounds' medians: {med}.")
+    else:
+        note = f"Medians of {data['rounds']} alternating rounds."
+    return (md_table(head, rows) + f"\n{note}\n\n"
             + provenance_line(data, f"docs/results/{BENCH_H3D}", "python validation/bench_h3d_ratio.py --other OTHER"))
 
 
