@@ -31,8 +31,8 @@ def bench_h3d(data: dict) -> str:
             f"frame-updates/s (git {data['other']['git_hash']})", "frame-updates/s, 1,000 points")
     if data.get("statistic") == "fastest of the rounds":
         med = ", ".join(f"{v['median_ratio']:.2f}×" for v in data["variants"].values())
-        note = (f"Each build's fastest of {data['rounds']} alternating rounds (criterion medians; on a shared machine "
-                f"noise only adds time); the ratios of the rounds' medians: {med}.")
+        note = (f"Each build's fastest of {data['rounds']} alternating rounds (criterion medians; timing noise only "
+                f"adds time); the ratios of the rounds' medians: {med}.")
     else:
         note = f"Medians of {data['rounds']} alternating rounds."
     return (md_table(head, rows) + f"\n{note}\n\n"

@@ -43,7 +43,12 @@ def test_round_trip_h3d(tmp_path):
     true = dict(SAND_H3D_SPEC, kn=2e4, kt=8e3, phi_g_deg=25.0)
     start = dict(true, kn=1.3e4, kt=1.15e4, phi_g_deg=35.0)
     tests = [{"type": "triaxial", "p0": p, "max_axial_strain": 0.1, "strain_step": 1e-4} for p in (5e3, 20e3)]
-    fit = _round_trip(tmp_path, true, start, {"kn": [1e3, 1e6], "kt": [1e2, 1e6], "phi_g_deg": [5, 45]}, tests)
+    # the misfit has a second, spurious minimum at φg's upper bound (kn ≈ 6,500, kt ≈ 450, cost 0.7–0.8
+    # against 0.001–0.002 at the truth): least squares alone reaches either one depending on the noise's
+    # seed and on the curves' last bits (a change of the frame loop that moves them by 4e-7 moves
+    # the fit from one to the other), so the fit starts from a small global stage's best
+    fit = _round_trip(tmp_path, true, start, {"kn": [1e3, 1e6], "kt": [1e2, 1e6], "phi_g_deg": [5, 45]}, tests,
+                      global_search=True, population=9, generations=3)
     _assert_identified(fit, true, start, ["kn", "phi_g_deg"])
     # kt/kn hardly moves these curves (p changes by 0.4 % from kt = 4000 to 8000): its standard
     # error is several times kn's and an order of magnitude above φg's. The fitted kt itself
