@@ -12,7 +12,8 @@
 //!   cargo run --release --example h3d_f32_state
 use mesosph_core::material::element_test::{run_element_test, Curve, ElementTestSpec, TestKind};
 use mesosph_core::material::h3d::layout::{F_C, F_D, F_E, F_T};
-use mesosph_core::material::h3d::{CriticalState, H3d, H3dParams};
+use mesosph_core::material::h3d::reference_curves::sand;
+use mesosph_core::material::h3d::H3d;
 use mesosph_core::material::{Constitutive, MaterialError, Objectivity};
 use mesosph_core::math::Sym3;
 
@@ -94,15 +95,6 @@ impl Constitutive for F32Stored<'_> {
         // the stress of the stored (rounded) state: what the next step starts from
         self.m.stress(new, jacobian)
     }
-}
-
-fn sand() -> H3d {
-    // SAND_H3D of python/mesosph/presets.py (the presets' trapdoor sand)
-    let cs: CriticalState = serde_json::from_value(serde_json::json!({
-        "void_ratio": 0.70, "e_gamma": 0.80, "lambda_c": 0.07, "xi": 1.0, "phi_cs_deg": 31.95, "n_b": 5.24, "n_d": 12.2, "a_d": 1.0
-    }))
-    .unwrap();
-    H3d::new(H3dParams { kn: 7e3, kt: 3.5e3, phi_g_deg: 30.042, alpha0_deg: 60.0, critical_state: Some(cs), ..Default::default() }).unwrap()
 }
 
 fn curve<M: Constitutive>(m: &M, p0: f64) -> Curve {

@@ -300,16 +300,21 @@ def accel_schedule(v_base: float, B: float, stroke_over_b: float, g: float = 9.8
     return [(0.0, 2.0), (ACCEL_FROM, 2.0), (stroke_over_b, f)]
 
 
+def schedule_points(schedule, v_base: float, B: float, stroke_over_b: float, g: float) -> list[tuple[float, float]]:
+    """[(Δ, speed factor)] of ``scenario.door_schedule``: a named schedule (:data:`SCHEDULES`,
+    ``"accel"``) or the points given."""
+    if schedule == "accel":
+        return accel_schedule(v_base, B, stroke_over_b, g)
+    return SCHEDULES[schedule] if isinstance(schedule, str) else schedule
+
+
 def door_loading(case: Case, B: float, H: float) -> Loading:
     """The door's velocity curve: a smooth start over ``ramp_time`` (default ``ramp_periods``
     periods 4H/c_s of the bed, c_s from the material's small-strain shear modulus at the bed's
     mid-depth stress), then ``door_schedule`` in Δ = δ/B, every speed × ``time_scale``."""
     sc = case.scenario
     v = sc.door_speed * sc.time_scale
-    if sc.door_schedule == "accel":
-        sched = accel_schedule(v, B, sc.stroke_over_b, abs(case.gravity[2]))
-    else:
-        sched = SCHEDULES[sc.door_schedule] if isinstance(sc.door_schedule, str) else sc.door_schedule
+    sched = schedule_points(sc.door_schedule, v, B, sc.stroke_over_b, abs(case.gravity[2]))
     ramp = sc.ramp_time if sc.ramp_time is not None else sc.ramp_periods * bed_period(case, H)
     return Loading.build(v, sched, B, ramp)
 
