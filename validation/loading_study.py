@@ -59,6 +59,12 @@ LOADINGS = {
     # a ≈ 0.01 g for the presets' door (B = 147 mm, 15 mm/s), 3.9× is a ≈ 0.005 g
     "a1": {"scenario.door_schedule": [[0.0, 2.0], [0.02, 2.0], [0.2, 5.2]], "sph.cfl": 0.4},
     "a05": {"scenario.door_schedule": [[0.0, 2.0], [0.02, 2.0], [0.2, 3.9]], "sph.cfl": 0.4},
+    # the seed's speed through the arching (to Δ 1 %, past ρmin at ≈ 0.65 %), then one constant
+    # acceleration of 0.01 g (5.08× at Δ 20 % for B = 150 mm, 15 mm/s); q0: 0.01 g from Δ = 0
+    "q1": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 5.08]], "sph.cfl": 0.4},
+    "q0": {"scenario.door_schedule": [[0.0, 1.0], [0.2, 5.21]], "sph.cfl": 0.4},
+    # the same at 0.005 g (3.66× at Δ 20 %)
+    "q05": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.4},
 }
 #: Δ samples of the comparison (the first 0.5 % is the door's smooth start)
 GRID = np.linspace(0.0, 0.2, 801)

@@ -229,3 +229,28 @@ fn peak_after_init(m: &H3d, st: &[f64]) -> f64 {
     }
     best
 }
+
+/// (CS2) sin φ_m from the invariants equals (σ1 − σ3)/(σ1 + σ3) of the principal stresses, for
+/// stresses given in rotated axes, every Lode angle (compression, shear, extension).
+#[test]
+fn mobilised_friction_from_the_invariants_equals_the_principal_stresses() {
+    use mesosph_core::material::h3d::critical_state::sin_mobilised;
+    use mesosph_core::math::{Mat3, Sym3};
+    let (a, b) = (0.7f64, -0.4f64);
+    let rz = Mat3([[a.cos(), -a.sin(), 0.0], [a.sin(), a.cos(), 0.0], [0.0, 0.0, 1.0]]);
+    let rx = Mat3([[1.0, 0.0, 0.0], [0.0, b.cos(), -b.sin()], [0.0, b.sin(), b.cos()]]);
+    let q = rz.matmul(&rx);
+    for (s1, s2, s3) in [(30.0, 10.0, 10.0), (30.0, 20.0, 10.0), (30.0, 30.0, 10.0), (100.0, 47.0, 3.0), (12.0, 11.9, 11.8)] {
+        // any order of the principal values on the axes
+        for d in [Sym3::diag(s1, s2, s3), Sym3::diag(s3, s1, s2), Sym3::diag(s2, s3, s1)] {
+            let got = sin_mobilised(&d.rotate(&q));
+            let want = (s1 - s3) / (s1 + s3);
+            // 1e-8: with two equal principal stresses (Lode angle at ±30°) acos(±1 − ε) keeps
+            // half the digits
+            assert!((got - want).abs() < 1e-8, "{s1} {s2} {s3}: {got} vs {want}");
+        }
+    }
+    // isotropic and tensile states carry no friction
+    assert_eq!(sin_mobilised(&Sym3::diag(5.0, 5.0, 5.0)), 0.0);
+    assert_eq!(sin_mobilised(&Sym3::diag(-5.0, -1.0, -2.0)), 0.0);
+}

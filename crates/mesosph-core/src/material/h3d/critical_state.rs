@@ -269,15 +269,27 @@ pub fn sin_mobilised(sig: &Sym3) -> f64 {
     let a = d.0;
     let j3 = a[0] * a[1] * a[2] + 2.0 * a[3] * a[4] * a[5] - a[0] * a[3] * a[3] - a[1] * a[4] * a[4] - a[2] * a[5] * a[5];
     let c3 = (1.5 * 3f64.sqrt() * j3 / (j2 * j2.sqrt())).clamp(-1.0, 1.0);
-    let th = c3.acos() / 3.0;
+    // θ ∈ [0, π/3]: cos(θ + 2π/3) = −½ cos θ − (√3/2) sin θ with sin θ = √(1 − cos²θ) ≥ 0
+    let ct = (c3.acos() / 3.0).cos();
+    let st = (1.0 - ct * ct).max(0.0).sqrt();
     let r = 2.0 * (j2 / 3.0).sqrt();
-    let tp = 2.0 * std::f64::consts::FRAC_PI_3;
-    let s1 = p + r * th.cos();
-    let s3 = p + r * (th + tp).cos();
+    let s1 = p + r * ct;
+    let s3 = p - r * 0.5f64.mul_add(ct, 0.5 * 3f64.sqrt() * st);
     if s1 + s3 <= 0.0 {
         return 0.0;
     }
     ((s1 - s3) / (s1 + s3)).clamp(0.0, 1.0)
+}
+
+/// x^n: `powi` (repeated multiplication) when n is a small whole number (the presets' n_b = 5,
+/// n_d = 6), else `powf`.
+#[inline]
+fn pow(x: f64, n: f64) -> f64 {
+    if n == n.trunc() && (0.0..=16.0).contains(&n) {
+        x.powi(n as i32)
+    } else {
+        x.powf(n)
+    }
 }
 
 #[inline]
@@ -317,8 +329,8 @@ impl CsConsts {
         }
         let r = self.e_c(p) / e; // e_c/e
         let sin_m = sin_mobilised(sig);
-        let sin_b = sin_of_tan(self.tan_cs * r.powf(self.n_b));
-        let sin_d = sin_of_tan(self.tan_cs * r.powf(-self.n_d));
+        let sin_b = sin_of_tan(self.tan_cs * pow(r, self.n_b));
+        let sin_d = sin_of_tan(self.tan_cs / pow(r, self.n_d));
         let chi_b = (sin_m / sin_b).powi(self.n_chi).min(CHI_MAX);
         Some(Loading { n_hat, dgamma, sin_m, chi_b, sin_d })
     }

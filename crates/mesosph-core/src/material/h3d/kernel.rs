@@ -18,6 +18,7 @@ use super::layout::{decode_c, encode_c, HEX_B, HEX_FIELDS};
 use super::model::H3d;
 use super::params::Storage;
 use crate::math::Sym3;
+use std::mem::MaybeUninit;
 
 /// Frames per chunk (= block of the state layout): four AVX-512 vectors per field.
 pub const CH: usize = 32;
@@ -236,8 +237,9 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64], mut keep: Option<&
     let e = de.0;
     let eh = [e[0], e[1], e[2], 2.0 * e[3], 2.0 * e[4], 2.0 * e[5]];
     let mut acc = Acc::new();
-    // the local copy of a block's old values for an update in place (zeroed once per point)
-    let mut copy = [0.0; 11 * CH];
+    // the local copy of a block's old values for an update in place: each block's values are
+    // written before they are read, so it is not zeroed (a 2.8 KB memset per point)
+    let mut copy = [MaybeUninit::<f64>::uninit(); 11 * CH];
     let mut k0 = 0;
     while k0 < nf {
         let len = CH.min(nf - k0);
@@ -264,8 +266,11 @@ fn update_impl(m: &H3d, de: &Sym3, src: Src, buf: &mut [f64], mut keep: Option<&
                         &k[base..base + n]
                     }
                     None => {
-                        copy[..n].copy_from_slice(new);
-                        &copy[..n]
+                        for (c, v) in copy[..n].iter_mut().zip(new.iter()) {
+                            c.write(*v);
+                        }
+                        // SAFETY: the first n values of `copy` were initialised just above.
+                        unsafe { std::slice::from_raw_parts(copy.as_ptr().cast::<f64>(), n) }
                     }
                 };
                 if len == CH {
