@@ -151,6 +151,9 @@ def compare(folders: list[Path]) -> dict:
             "mean_abs_mean_diff": float(np.nanmean(np.abs(diff[ok]))),
             # the share of the Δ ≥ FROM samples where the means differ by less than 0.01
             "share_within_0p01": float(np.mean(np.abs(diff[ok]) < 0.01)),
+            # … or by less than two standard errors of the difference, where those exceed 0.005:
+            # the share where the ensembles cannot tell the two means apart at the 0.01 level
+            "share_within_0p01_or_2se": None if se is None else float(np.mean((np.abs(diff) < np.maximum(0.01, 2.0 * se))[ok])),
             "se_of_diff_at_max": None if se is None else float(se[i]),
             "member_sd_mean": float(np.nanmean(cur.std(axis=0, ddof=1)[ok])) if len(cur) > 1 else None,
             **{k: _mean_sd([m[k] for m in ms]) for k in ("rho_min", "Delta_at_min", "rho_20", "lambda_rec",

@@ -98,7 +98,9 @@ def _loading_rows(data: dict) -> list[tuple]:
         se = "" if L["se_of_diff_at_max"] is None else f" ± {fixed(L['se_of_diff_at_max'], 3)}"
         worst = MISSING if name == "seed" else f"{fixed(L['max_abs_mean_diff'], 3)}{se} at {fixed(100 * L['Delta_at_max_diff'], 1)} %"
         share = MISSING if name == "seed" else f"{percent(L.get('share_within_0p01'), 0)} %"
-        rows.append((f"`{name}`", len(L["members"]), worst, share, _ms(L["rho_min"]), _ms([100 * x if x is not None else None for x in L["Delta_at_min"]], 2),
+        s2 = L.get("share_within_0p01_or_2se")
+        share2 = MISSING if name == "seed" or s2 is None else f"{percent(s2, 0)} %"
+        rows.append((f"`{name}`", len(L["members"]), worst, share, share2, _ms(L["rho_min"]), _ms([100 * x if x is not None else None for x in L["Delta_at_min"]], 2),
                      _ms(L["rho_20"]), _ms(L["lambda_rec"], 2), _ms([100 * x if x is not None else None for x in L["quasi_static_index"]], 1),
                      f"{round(L['n_steps'][0]):,}"))
     return rows
@@ -106,7 +108,7 @@ def _loading_rows(data: dict) -> list[tuple]:
 
 def loading(*files: dict) -> str:
     """The ensembles of each bed: every loading against the seed's constant speed."""
-    head = ("loading", "members", "largest |Δρ̄| (Δ ≥ 0.5 %)", "share within 0.01", "ρmin", "Δ at ρmin (%)", "ρ(20 %)", "λrec",
+    head = ("loading", "members", "largest |Δρ̄| (Δ ≥ 0.5 %)", "share within 0.01", "within max(0.01, 2 SE)", "ρmin", "Δ at ρmin (%)", "ρ(20 %)", "λrec",
             "quasi-static index (%)", "steps")
     out = []
     for name, data in zip(LOADING, files):

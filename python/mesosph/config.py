@@ -339,12 +339,13 @@ class TrapdoorScenario(Strict):
     #: stage II: the door's base speed (m/s; the seed's 15 mm/s) and stroke over B
     door_speed: Positive = 0.015
     stroke_over_b: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.2
-    #: the door's speed schedule: "fast" (the default: the seed's results in fewer steps,
-    #: docs/trapdoor.md "Loading"), "accel" (2× to Δ = 2 %, then a constant 0.01 g: closer to
-    #: the seed's curve, 16 % more steps), "seed" (the seed's constant speed), or [[Δ, factor], …]
+    #: the door's speed schedule: "accel" (the default: the seed's speed to Δ = 1 %, then a
+    #: constant 0.005 g; the seed's results in a quarter of its steps, docs/trapdoor.md
+    #: "Loading"), "fast" (2× to Δ = 2 %, then 5× by Δ = 6 %: the seed study's runs), "seed"
+    #: (the seed's constant speed), or [[Δ, factor], …]
     #: (speed factor × door_speed reached at Δ = δ/B counted from the end of the smooth start,
     #: the first at Δ = 0, Δ increasing; constant acceleration between points)
-    door_schedule: Literal["fast", "accel", "seed"] | list[tuple[NonNegative, Positive]] = "fast"
+    door_schedule: Literal["accel", "fast", "seed"] | list[tuple[NonNegative, Positive]] = "accel"
     #: smooth start of the door (smoothstep from rest): its duration (s), or None for
     #: ``ramp_periods`` fundamental periods 4H/c_s of the bed
     ramp_time: NonNegative | None = None

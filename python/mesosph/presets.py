@@ -34,7 +34,7 @@ SAND_H3D = {**SAND_H3D_V1, "phi_g_deg": 30.042,
 
 
 def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, material: dict | None = None, **scenario) -> dict:
-    """A trapdoor case at spacing ``dx``: the default loading ("fast" schedule, the viscosity
+    """A trapdoor case at spacing ``dx``: the default loading ("accel" schedule, the viscosity
     following the door) at CFL 0.4 (docs/trapdoor.md "Loading": the seed's results within the
     realisation scatter at twice the time step)."""
     return {

@@ -42,7 +42,7 @@ def _differences(a: dict, b: dict) -> set[str]:
     return {k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k)}
 
 
-def test_the_seed_grid_is_the_presets_cases_with_four_overrides():
+def test_the_seed_grid_is_the_presets_cases_with_four_overrides_and_its_loading():
     from mesosph.config import case_to_dict, parse_case
 
     s = seed_study()
@@ -53,8 +53,10 @@ def test_the_seed_grid_is_the_presets_cases_with_four_overrides():
         hb = r.params["scenario.h_over_b"]
         preset = case_to_dict(parse_case(PRESETS[f"hb{int(hb)}"]))
         diff = _differences(preset, r.case)
-        # only H/B (the same as the preset's), φg, the slab and the run's name differ from the preset
-        assert diff <= {"material.phi_g_deg", "scenario.slab_layers", "run.name"}, (r.name, diff)
+        # only H/B (the same as the preset's), φg, the slab, the run's name and the seed grid's
+        # door schedule ("fast", the loading of its committed extracts) differ from the preset
+        assert diff <= {"material.phi_g_deg", "scenario.slab_layers", "run.name", "scenario.door_schedule"}, (r.name, diff)
+        assert r.case["scenario"]["door_schedule"] == "fast"
         assert r.case["sph"]["dx"] == 0.0105 and r.case["scenario"]["door_speed"] == preset["scenario"]["door_speed"]
         assert r.case["material"]["phi_g_deg"] == r.params["material.phi_g_deg"]
         assert (r.case["scenario"].get("slab_layers") == 4) == r.name.startswith("slab-")

@@ -33,10 +33,21 @@ def test_the_quick_trapdoor_viscosity_follows_its_schedule():
     alpha = case.sph.artificial_viscosity.alpha
     sim = _sim(b)
     assert sim.viscosity_alpha == alpha
+    # the default "accel" schedule: at Δ = 19 % the door is at v(t) of its constant acceleration
+    # (α v₀/v); through the arching (Δ < 1 %) at the seed's speed: α
+    t = load.time_at(0.19 * g["B"])
+    assert sim.viscosity_alpha == alpha
+    b.before_chunk(sim, STAGE_II, t)
+    assert sim.viscosity_alpha == pytest.approx(alpha * case.scenario.door_speed / load.speed(t), rel=1e-12)
+    assert load.speed(t) / case.scenario.door_speed == pytest.approx(3.6, abs=0.1)
+    b.before_chunk(sim, STAGE_II, load.time_at(0.005 * g["B"]))
+    assert sim.viscosity_alpha == alpha
     # the "fast" schedule ends at five times the seed's speed: α/5; at twice it (Δ < 2 %): α/2
-    b.before_chunk(sim, STAGE_II, load.time_at(0.19 * g["B"]))
+    fast_case = preset("quick", {"scenario": {"door_schedule": "fast"}})
+    fast, fl = build(fast_case), door_loading(fast_case, g["B"], g["H"])
+    fast.before_chunk(sim, STAGE_II, fl.time_at(0.19 * g["B"]))
     assert sim.viscosity_alpha == pytest.approx(alpha / 5, rel=1e-12)
-    b.before_chunk(sim, STAGE_II, load.time_at(0.01 * g["B"]))
+    fast.before_chunk(sim, STAGE_II, fl.time_at(0.01 * g["B"]))
     assert sim.viscosity_alpha == pytest.approx(alpha / 2, rel=1e-12)
     # the smooth start (slower than the seed) and stage I: α
     b.before_chunk(sim, STAGE_II, 0.1 * load.ramp_time)

@@ -18,8 +18,8 @@ piecewise linear in t (what the core takes). It is built here from
   the speed stays constant.
 
 Named schedules: ``"seed"`` is the seed's constant speed ([(0, 1)]); the trapdoor's default
-``"fast"`` is in ``scenarios/trapdoor.py`` with the ensemble comparison that chose it
-(docs/trapdoor.md "Loading").
+``"accel"`` and ``"fast"`` are in ``scenarios/trapdoor.py``, with the ensemble comparison that
+chose them in docs/trapdoor.md "Loading".
 
 References: Dassault Systèmes, Abaqus/Explicit: Getting Started, "Quasi-static analysis with
 Abaqus/Explicit" (loading rates, smooth step amplitudes).

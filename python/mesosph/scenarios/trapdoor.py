@@ -273,31 +273,37 @@ def macro_friction(case: Case, p_mid: float, h_over_b: float) -> dict:
 #: the quasi-static index of stage II is judged from Δ = 1 % on (5 % of the seed's stroke)
 QS_FROM_DELTA = 0.01
 
-#: the door's default schedule, [(Δ, speed factor)]: twice the seed's speed through the arching
-#: (ρ falls to its minimum within Δ ≈ 1 % and starts to recover), then an acceleration to five
-#: times the seed's speed by Δ = 6 %, over the recovery, where ρ changes slowly; with the
-#: viscosity following the door (``viscosity_follows_door``) and CFL 0.4 in the presets. Chosen
-#: on ensembles of realisations against the seed's constant speed (docs/performance.md "Loading")
+#: named door schedules, [(Δ, speed factor)]: ``"seed"``, the seed's constant speed; ``"fast"``,
+#: twice the seed's speed through the arching, then an acceleration to five times the seed's speed
+#: by Δ = 6 % (the default of mesosph 0.1.0 up to this version's ``"accel"``, and the loading of
+#: the seed study's committed runs, ``study/grid.py``). Chosen on ensembles of realisations
+#: against the seed's constant speed (docs/performance.md "Loading")
 SCHEDULES = {"seed": [(0.0, 1.0)], "fast": [(0.0, 2.0), (0.02, 2.0), (0.06, 5.0)]}
 
-#: the ``"accel"`` schedule: twice the seed's speed to Δ = 2 %, then one constant acceleration
-#: ACCEL_G · g to the end of the stroke. A door that accelerates at a takes a share of the load of
-#: the soil that follows it, ≈ (a/g) × that soil's weight, off the door while it accelerates and
-#: gives it back when it stops: the `"fast"` schedule's 0.04 g from 2 % to 6 % lowers the mean curve
-#: by 0.02 and overshoots by 0.03 after it; at 0.01 g the ensemble-mean curve stays within 0.01 of
-#: the seed's over 91 % of the stroke, for 16 % more steps than "fast" (docs/trapdoor.md "Loading")
-ACCEL_G = 0.01
-ACCEL_FROM = 0.02
+#: the default ``"accel"`` schedule: the seed's speed (× ACCEL_START) through the arching, to
+#: Δ = ACCEL_FROM (ρ falls to its minimum at Δ ≈ 0.6 %), then one constant acceleration
+#: ACCEL_G · g to the end of the stroke (3.7× the seed's speed at Δ = 20 % for the presets' door).
+#: A door that accelerates at a takes up to (a/g) × the weight of the soil that follows it off
+#: the door, i.e. up to a/g off ρ = P/(γH) (d'Alembert: that soil is at most the bed above the
+#: door, weight γHB per unit width): 0.005 g keeps this bias at half of the 0.01 the ensembles
+#: resolve. Twice the seed's speed at the start lags the steep first per cent (ρ 0.012 high at
+#: Δ = 0.5 %, 4 standard errors, and ρmin 0.007 low at H/B = 1). Ensembles in docs/trapdoor.md
+#: "Loading"
+ACCEL_START = 1.0
+ACCEL_FROM = 0.01
+ACCEL_G = 0.005
 
 
 def accel_schedule(v_base: float, B: float, stroke_over_b: float, g: float = 9.81) -> list[tuple[float, float]]:
     """The ``"accel"`` schedule for a base speed ``v_base`` (m/s) and door width ``B`` (m):
-    [(0, 2), (Δ1, 2), (stroke, f)] with f² = 4 + 2 a (stroke − Δ1) B / v², a = ACCEL_G · g (the
-    constant acceleration of the last piece, `Loading.build`)."""
+    [(0, f0), (Δ1, f0), (stroke, f)] with f0 = ACCEL_START, Δ1 = ACCEL_FROM and
+    f² = f0² + 2 a (stroke − Δ1) B / v², a = ACCEL_G · g (the constant acceleration of the last
+    piece, `Loading.build`)."""
+    f0 = ACCEL_START
     if stroke_over_b <= ACCEL_FROM:
-        return [(0.0, 2.0)]
-    f = math.sqrt(4.0 + 2.0 * ACCEL_G * g * (stroke_over_b - ACCEL_FROM) * B / v_base**2)
-    return [(0.0, 2.0), (ACCEL_FROM, 2.0), (stroke_over_b, f)]
+        return [(0.0, f0)]
+    f = math.sqrt(f0 * f0 + 2.0 * ACCEL_G * g * (stroke_over_b - ACCEL_FROM) * B / v_base**2)
+    return [(0.0, f0), (ACCEL_FROM, f0), (stroke_over_b, f)]
 
 
 def schedule_points(schedule, v_base: float, B: float, stroke_over_b: float, g: float) -> list[tuple[float, float]]:

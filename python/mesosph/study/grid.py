@@ -2,14 +2,14 @@
 
 Every run is a preset (``hb1`` … ``hb4``, or ``quick`` for the quick study) with overrides for
 H/B, φg (``material.phi_g_deg``), the slab (``scenario.slab_layers``) and the spacing
-(``sph.dx``) only: the sand, the door's loading, stage I and the output come from the preset,
-whatever it says at the time. φg is varied as ``examples/sweep_trapdoor_phig.toml`` does: only
+(``sph.dx``) only, and the door's schedule where the grid names one: the sand, the rest of the
+loading, stage I and the output come from the preset, whatever it says at the time. φg is varied as ``examples/sweep_trapdoor_phig.toml`` does: only
 the grains' friction angle of the presets' sand changes; its critical state follows through
 the network cap of φcs (CS8 of ``docs/h3d.md``), so a weak grain also has a lower φcs.
 
 * ``seed`` — the seed's grid: quasi-2D slabs (4 spacings, periodic in y) at H/B = 1–4 ×
   φg = 5, 10, 20, 25, 30° and the full 3D box at H/B = 1–4, φg = 20° (its Figs. 10–13 and
-  16–21), all at the presets' spacing s = 10.5 mm: 24 runs.
+  16–21), all at the presets' spacing s = 10.5 mm, with the door schedule "fast": 24 runs.
 * ``quick`` — a coarse study to try the machinery in minutes: the ``quick`` preset's loading
   at s = 30 mm, slabs at H/B = 1, 2 × φg = 10, 30° and the box at H/B = 1, φg = 20°.
 * ``full_3d=True`` runs every (H/B, φg) of the grid in the full 3D box instead of the slab.
@@ -43,6 +43,9 @@ class StudyGrid:
     preset: str = "hb"
     dx: float | None = None
     slab_layers: int = 4
+    #: the door's schedule of every run (None: the preset's); the seed grid keeps "fast", the
+    #: loading its committed extracts (docs/results/study) were made with
+    door_schedule: str | None = None
 
     def base_preset(self, h_over_b: float) -> str:
         if self.preset != "hb":
@@ -64,7 +67,7 @@ class StudyGrid:
         return out + [("box", hb, phi) for hb in self.box_h_over_b for phi in self.box_phi_g]
 
 
-SEED = StudyGrid("seed")
+SEED = StudyGrid("seed", door_schedule="fast")
 QUICK = StudyGrid("quick", slab_h_over_b=(1.0, 2.0), slab_phi_g=(10.0, 30.0), box_h_over_b=(1.0,), box_phi_g=(20.0,),
                   preset="quick", dx=0.03)
 GRIDS = {"seed": SEED, "quick": QUICK}
@@ -118,6 +121,8 @@ def seed_study(grid: str | StudyGrid = "seed", full_3d: bool = False, overrides:
             params["sph.dx"] = grid.dx
         case = copy.deepcopy(PRESETS[grid.base_preset(hb)])
         _merge(case, {"run": {"name": name}})
+        if grid.door_schedule is not None:
+            _merge(case, {"scenario": {"door_schedule": grid.door_schedule}})
         try:
             for k, v in {**params, **overrides}.items():
                 set_path(case, k, v)

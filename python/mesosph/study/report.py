@@ -94,7 +94,7 @@ def provenance_lines(extracts: list[Extract], info: dict) -> list[str]:
         "Resolution: " + "; ".join(f"{'slab of ' + str(n) + ' spacings (periodic in y)' if slab else 'full 3D box'} at "
                                    f"s = {readable(1e3 * dx)} mm" for slab, dx, n in res) + ".",
         "Loading: " + "; ".join(", ".join(f"{k} = {readable(v) if isinstance(v, float) else v}" for k, v in ld)
-                                for ld in loads) + " (the presets' trapdoor cases).",
+                                for ld in loads) + " (the presets' trapdoor cases, with the study grid's door schedule).",
         "Made by mesosph " + "; ".join(f"{v} (git {h})" for v, h in versions) + f" on {', '.join(str(t) for t in threads)} "
         f"thread(s) per run; the runs' wall times add up to {readable(wall / 3600.0)} h",
     ]
