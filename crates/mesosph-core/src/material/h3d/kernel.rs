@@ -4,9 +4,10 @@
 //!
 //! Frames are processed in chunks of [`CH`]: the chunk's old values are copied into local
 //! arrays (from the old buffer, or from the new one when sub-stepping in place), the
-//! vectorised loop writes the new buffer directly. Per-lane accumulators (one per frame slot
-//! of a chunk) are summed in a fixed order at the end, so the result is independent of threads
-//! and of the SIMD width. The same inlined code is compiled for the baseline target and with
+//! vectorised loop writes the new buffer directly. The Love–Weber sums go into 8 accumulator slots
+//! each (frame j of a chunk into slot j mod 8, one AVX-512 vector, kept in registers over a
+//! chunk), summed in a fixed order at the end, so the result is independent of threads and of
+//! the SIMD width. The same inlined code is compiled for the baseline target and with
 //! AVX2 + FMA enabled (selected at run time). Fused multiply–adds are written explicitly
 //! (`mul_add`, correctly rounded everywhere: a hardware instruction with FMA, the libm `fma`
 //! otherwise), IEEE operations are lane-wise and the compiler contracts nothing else, so the
@@ -33,27 +34,48 @@ pub struct PointSums {
     pub col: f64,
 }
 
+/// Accumulator slots per sum: one AVX-512 vector. Frame j of a chunk adds into slot j mod
+/// LANES, so the order of the additions is fixed whatever the SIMD width.
+const LANES: usize = 8;
+
 struct Acc {
-    s: [[f64; CH]; 6],
-    slide: [f64; CH],
-    open: [f64; CH],
-    col: [f64; CH],
+    s: [[f64; LANES]; 6],
+    slide: [f64; LANES],
+    open: [f64; LANES],
+    col: [f64; LANES],
+}
+
+/// a[l] += x[c + l] · y[c + l] over the chunks c of LANES values (then the remainder into slots
+/// 0, 1, …): the slots stay in registers over a chunk of frames.
+#[inline(always)]
+fn lane_fma(a: &mut [f64; LANES], x: &[f64], y: &[f64]) {
+    let n = x.len().min(y.len());
+    let full = n / LANES * LANES;
+    let mut c = 0;
+    while c < full {
+        for l in 0..LANES {
+            a[l] = x[c + l].mul_add(y[c + l], a[l]);
+        }
+        c += LANES;
+    }
+    for (l, k) in (full..n).enumerate() {
+        a[l] = x[k].mul_add(y[k], a[l]);
+    }
 }
 
 impl Acc {
     #[inline(always)]
     fn new() -> Acc {
-        Acc { s: [[0.0; CH]; 6], slide: [0.0; CH], open: [0.0; CH], col: [0.0; CH] }
+        Acc { s: [[0.0; LANES]; 6], slide: [0.0; LANES], open: [0.0; LANES], col: [0.0; LANES] }
     }
     /// Inlined into the SIMD variants of the update (a call compiled for the baseline target
     /// cost 3 % of it).
     #[inline(always)]
     fn finish(&self, scale: f64, fscale: f64) -> PointSums {
-        // pairwise, in a fixed order (lanes k and k + n/2 first): log₂ CH dependent additions
-        // instead of CH
-        let sum = |v: &[f64; CH]| {
+        // pairwise, in a fixed order (slots k and k + n/2 first): log₂ LANES dependent additions
+        let sum = |v: &[f64; LANES]| {
             let mut w = *v;
-            let mut n = CH;
+            let mut n = LANES;
             while n > 1 {
                 n /= 2;
                 for k in 0..n {
@@ -103,6 +125,8 @@ fn hex_pass(
     sqq: &mut [f64; CH],
     acc: &mut Acc,
 ) {
+    // the frames' flags (1.0 / 0.0), weighted into the slots after the loop
+    let (mut fs, mut fo, mut fc) = ([0.0; CH], [0.0; CH], [0.0; CH]);
     let [od, oe, oc, ot] = out else { unreachable!() };
     let (od, oe, oc, ot) = (&mut od[..len], &mut oe[..len], &mut oc[..len], &mut ot[..len]);
     let w = &w[..len];
@@ -119,10 +143,13 @@ fn hex_pass(
         ot[j] = hn.t;
         snn[j] = w[j].mul_add(o.snn, snn[j]);
         sqq[j] = w[j] * o.stt;
-        acc.slide[j] = w[j].mul_add(o.slide, acc.slide[j]);
-        acc.open[j] = w[j].mul_add(o.open, acc.open[j]);
-        acc.col[j] = w[j].mul_add(o.col, acc.col[j]);
+        fs[j] = o.slide;
+        fo[j] = o.open;
+        fc[j] = o.col;
     }
+    lane_fma(&mut acc.slide, w, &fs[..len]);
+    lane_fma(&mut acc.open, w, &fo[..len]);
+    lane_fma(&mut acc.col, w, &fc[..len]);
 }
 
 #[inline(always)]
@@ -140,11 +167,7 @@ fn localise(tab: &[Vec<f64>; 6], de: &[f64; 6], k0: usize, len: usize, out: &mut
 #[inline(always)]
 fn accumulate(tab: &[Vec<f64>; 6], k0: usize, len: usize, sv: &[f64; CH], acc: &mut Acc) {
     for q in 0..6 {
-        let t = &tab[q][k0..k0 + len];
-        let a = &mut acc.s[q][..len];
-        for j in 0..len {
-            a[j] = sv[j].mul_add(t[j], a[j]);
-        }
+        lane_fma(&mut acc.s[q], &sv[..len], &tab[q][k0..k0 + len]);
     }
 }
 
