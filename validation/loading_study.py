@@ -65,6 +65,8 @@ LOADINGS = {
     "q0": {"scenario.door_schedule": [[0.0, 1.0], [0.2, 5.21]], "sph.cfl": 0.4},
     # the same at 0.005 g (3.66× at Δ 20 %)
     "q05": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.4},
+    # ... at CFL 0.3
+    "q05-cfl3": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.3},
 }
 #: Δ samples of the comparison (the first 0.5 % is the door's smooth start)
 GRID = np.linspace(0.0, 0.2, 801)
