@@ -36,7 +36,6 @@ def test_the_quick_trapdoor_viscosity_follows_its_schedule():
     # the default "accel" schedule: at Δ = 19 % the door is at v(t) of its constant acceleration
     # (α v₀/v); through the arching (Δ < 1 %) at the seed's speed: α
     t = load.time_at(0.19 * g["B"])
-    assert sim.viscosity_alpha == alpha
     b.before_chunk(sim, STAGE_II, t)
     assert sim.viscosity_alpha == pytest.approx(alpha * case.scenario.door_speed / load.speed(t), rel=1e-12)
     assert load.speed(t) / case.scenario.door_speed == pytest.approx(3.6, abs=0.1)

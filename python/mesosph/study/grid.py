@@ -2,10 +2,11 @@
 
 Every run is a preset (``hb1`` … ``hb4``, or ``quick`` for the quick study) with overrides for
 H/B, φg (``material.phi_g_deg``), the slab (``scenario.slab_layers``) and the spacing
-(``sph.dx``) only, and the door's schedule where the grid names one: the sand, the rest of the
-loading, stage I and the output come from the preset, whatever it says at the time. φg is varied as ``examples/sweep_trapdoor_phig.toml`` does: only
-the grains' friction angle of the presets' sand changes; its critical state follows through
-the network cap of φcs (CS8 of ``docs/h3d.md``), so a weak grain also has a lower φcs.
+(``sph.dx``) only, and the key paths the grid pins (``StudyGrid.pinned``): the sand, the rest of
+the loading, stage I and the output come from the preset, whatever it says at the time. φg is
+varied as ``examples/sweep_trapdoor_phig.toml`` does: only the grains' friction angle of the
+presets' sand changes; its critical state follows through the network cap of φcs (CS8 of
+``docs/h3d.md``), so a weak grain also has a lower φcs.
 
 * ``seed`` — the seed's grid: quasi-2D slabs (4 spacings, periodic in y) at H/B = 1–4 ×
   φg = 5, 10, 20, 25, 30° and the full 3D box at H/B = 1–4, φg = 20° (its Figs. 10–13 and
@@ -43,9 +44,9 @@ class StudyGrid:
     preset: str = "hb"
     dx: float | None = None
     slab_layers: int = 4
-    #: the door's schedule of every run (None: the preset's); the seed grid keeps "fast", the
-    #: loading its committed extracts (docs/results/study) were made with
-    door_schedule: str | None = None
+    #: (key path, value) set in every run over the preset; the seed grid pins the door's schedule
+    #: "fast", the loading its committed extracts (docs/results/study) were made with
+    pinned: tuple[tuple[str, Any], ...] = ()
 
     def base_preset(self, h_over_b: float) -> str:
         if self.preset != "hb":
@@ -67,7 +68,7 @@ class StudyGrid:
         return out + [("box", hb, phi) for hb in self.box_h_over_b for phi in self.box_phi_g]
 
 
-SEED = StudyGrid("seed", door_schedule="fast")
+SEED = StudyGrid("seed", pinned=(("scenario.door_schedule", "fast"),))
 QUICK = StudyGrid("quick", slab_h_over_b=(1.0, 2.0), slab_phi_g=(10.0, 30.0), box_h_over_b=(1.0,), box_phi_g=(20.0,),
                   preset="quick", dx=0.03)
 GRIDS = {"seed": SEED, "quick": QUICK}
@@ -121,10 +122,8 @@ def seed_study(grid: str | StudyGrid = "seed", full_3d: bool = False, overrides:
             params["sph.dx"] = grid.dx
         case = copy.deepcopy(PRESETS[grid.base_preset(hb)])
         _merge(case, {"run": {"name": name}})
-        if grid.door_schedule is not None:
-            _merge(case, {"scenario": {"door_schedule": grid.door_schedule}})
         try:
-            for k, v in {**params, **overrides}.items():
+            for k, v in [*grid.pinned, *params.items(), *overrides.items()]:
                 set_path(case, k, v)
             resolved = case_to_dict(parse_case(case))
         except CaseError as e:
