@@ -67,6 +67,9 @@ LOADINGS = {
     "q05": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.4},
     # ... at CFL 0.3
     "q05-cfl3": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.3},
+    # ... at CFL 0.4 after stage I at the seed's CFL 0.2 (its members settle as the seed's do)
+    "q05-s1c2": {"scenario.door_schedule": [[0.0, 1.0], [0.01, 1.0], [0.2, 3.66]], "sph.cfl": 0.4,
+                 "scenario.equilibrium_cfl": 0.2},
 }
 #: Δ samples of the comparison (the first 0.5 % is the door's smooth start)
 GRID = np.linspace(0.0, 0.2, 801)

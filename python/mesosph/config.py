@@ -264,6 +264,8 @@ class StageConfig(Strict):
     until: UntilConfig = UntilConfig()
     #: reset the displacement reference and zero the velocities when the stage ends
     reset_after: bool = False
+    #: CFL number of the time step during this stage (None: ``sph.cfl``)
+    cfl: Annotated[float, _range(0.0, 1.0, lo_open=True)] | None = None
 
 
 # --------------------------------------------------------------------------- scenarios
@@ -336,6 +338,8 @@ class TrapdoorScenario(Strict):
     equilibrium_ke_ratio: Positive = 1e-5
     equilibrium_min_time: NonNegative = 0.1
     equilibrium_max_time: Positive = 1.0
+    #: stage I's CFL number (None: ``sph.cfl`` throughout)
+    equilibrium_cfl: Annotated[float, _range(0.0, 1.0, lo_open=True)] | None = None
     #: stage II: the door's base speed (m/s; the seed's 15 mm/s) and stroke over B
     door_speed: Positive = 0.015
     stroke_over_b: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.2

@@ -313,6 +313,7 @@ class Runner:
                 self.checkpoint()
             while st.stage_index < len(stages):
                 stage = stages[st.stage_index]
+                self.sim.set_cfl(self.case.sph.cfl if stage.cfl is None else stage.cfl)
                 if not st.stage_started:
                     self.sim.set_damping(json.dumps(stage.damping.to_rust()))
                     if self.built.on_stage_start:

@@ -213,3 +213,33 @@ def test_stage_switches_when_a_measured_pressure_reaches_its_target(tmp_path):
     ser = read_series(tmp_path / "m" / "series" / "main.csv")
     assert abs(ser["base_pressure_over_gammaH"][-1] - 1.0) <= 0.01
     assert abs(ser["base_pressure_over_gammaH"][-2] - 1.0) > 0.01
+
+
+def test_a_stage_takes_its_own_cfl_number_and_keeps_it_on_resume(tmp_path):
+    # stage I at scenario.equilibrium_cfl = 0.2, stage II at sph.cfl = 0.4: the time step is
+    # C·h/(c + |v|max) (the CFL criterion decides it in this bed), so dt·c/h is C within the
+    # bed's |v|max/c, and a run resumed in stage I continues at stage I's C
+    case = preset("quick", {"sph": {"dx": 0.0375, "cfl": 0.4}, "run": {"progress": False, "chunk_steps": 10},
+                            "scenario": {"equilibrium_cfl": 0.2, "stroke_over_b": 0.004, "equilibrium_min_time": 0.04,
+                                         "equilibrium_max_time": 0.05},
+                            "output": {"vtu": False, "checkpoint_every_chunks": 2}})
+    h = case.sph.h_over_dx * case.sph.dx
+    seen: dict[str, list[float]] = {}
+
+    def spy(r):
+        inner = r.built.before_chunk
+
+        def before(sim, name, t):
+            seen.setdefault(name, []).append(sim.dt * sim.sound_speed / h)
+            if inner:
+                inner(sim, name, t)
+        r.built.before_chunk = before
+        return r
+
+    assert spy(Runner(case, tmp_path / "r", progress=False)).run(max_chunks=4) is None
+    spy(Runner(None, tmp_path / "r", resume=True, progress=False)).run()
+    # the first value of each stage is the previous step's, so it is left out
+    s1, s2 = np.array(seen["equilibrium"][1:]), np.array(seen["loading"][1:])
+    assert len(s1) > 4 and len(s2) > 4
+    assert s1.max() <= 0.2 and s1.min() > 0.2 * 0.99, (s1.min(), s1.max())
+    assert s2.max() <= 0.4 and s2.min() > 0.4 * 0.99, (s2.min(), s2.max())

@@ -216,6 +216,15 @@ impl Simulation {
         Ok(())
     }
 
+    /// Set the CFL number of the time step from now on (it is part of the checkpointed config).
+    fn set_cfl(&mut self, cfl: f64) -> PyResult<()> {
+        if !(cfl > 0.0 && cfl <= 1.0) {
+            return Err(value_err(format!("CFL number {cfl} must be in (0, 1]")));
+        }
+        self.world.config.sph.cfl = cfl;
+        Ok(())
+    }
+
     /// Set the Monaghan viscosity's α (≥ 0) from now on (it is part of the checkpointed config).
     fn set_viscosity_alpha(&mut self, alpha: f64) -> PyResult<()> {
         if !(alpha >= 0.0 && alpha.is_finite()) {

@@ -106,7 +106,8 @@ def equilibrium_then(sc, name: str, duration: float, damping: str = "kinetic") -
     it), then stage ``name`` of ``duration`` without damping."""
     return [
         StageConfig(name=STAGE_EQUILIBRIUM, duration=sc.equilibrium_max_time, damping=DampingConfig(type=damping),
-                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True),
+                    until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True,
+                    cfl=getattr(sc, "equilibrium_cfl", None)),
         StageConfig(name=name, duration=duration),
     ]
 
