@@ -92,6 +92,8 @@ def cmd_run(a) -> int:
     base = case_to_dict(preset(a.preset))
     base.setdefault("output", {})["vtu"] = False
     base["realisation"] = {"jitter_over_dx": 1e-4, "seed": 1}
+    # a loading's sph.cfl applies to both stages unless it sets scenario.equilibrium_cfl itself
+    base["scenario"]["equilibrium_cfl"] = None
     for kv in a.set or []:
         k, v = kv.split("=", 1)
         _set(base, k, json.loads(v))
