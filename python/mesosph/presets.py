@@ -35,15 +35,14 @@ SAND_H3D = {**SAND_H3D_V1, "phi_g_deg": 30.042,
 
 def _trapdoor(name: str, dx: float, h_over_b: float = 1.0, material: dict | None = None, **scenario) -> dict:
     """A trapdoor case at spacing ``dx``: the default loading ("accel" schedule, the viscosity
-    following the door), stage I at the seed's CFL 0.2 and the stroke at CFL 0.4 (docs/trapdoor.md
-    "Loading": the seed's results within the realisation scatter; a bed settled at CFL 0.4 comes
-    out low late in the recovery)."""
+    following the door) at CFL 0.3 (docs/trapdoor.md "Loading": the seed's results within the
+    realisation scatter at H/B = 1 and 4; at CFL 0.4 the recovery branch comes out off)."""
     return {
         "run": {"name": name, "chunk_steps": 50},
         "output": {"snapshot_every": 0.1},
-        "sph": {"dx": dx, "cfl": 0.4},
+        "sph": {"dx": dx, "cfl": 0.3},
         "material": dict(material or SAND_H3D),
-        "scenario": {"type": "trapdoor", "h_over_b": h_over_b, "equilibrium_cfl": 0.2, **scenario},
+        "scenario": {"type": "trapdoor", "h_over_b": h_over_b, **scenario},
     }
 
 

@@ -54,12 +54,11 @@ def test_the_seed_grid_is_the_presets_cases_with_four_overrides_and_its_loading(
         preset = case_to_dict(parse_case(PRESETS[f"hb{int(hb)}"]))
         diff = _differences(preset, r.case)
         # only H/B (the same as the preset's), φg, the slab, the run's name and the seed grid's
-        # loading ("fast", stage I at the stroke's CFL: the loading of its committed extracts)
-        # differ from the preset
+        # loading ("fast" at CFL 0.4, the loading of its committed extracts) differ from the preset
         assert diff <= {"material.phi_g_deg", "scenario.slab_layers", "run.name", "scenario.door_schedule",
-                        "scenario.equilibrium_cfl"}, (r.name, diff)
-        assert r.case["scenario"]["door_schedule"] == "fast" and r.case["scenario"].get("equilibrium_cfl") is None
-        assert preset["scenario"]["equilibrium_cfl"] == 0.2 and r.case["sph"]["cfl"] == preset["sph"]["cfl"] == 0.4
+                        "sph.cfl"}, (r.name, diff)
+        assert r.case["scenario"]["door_schedule"] == "fast" and r.case["sph"]["cfl"] == 0.4
+        assert preset["sph"]["cfl"] == 0.3
         assert r.case["sph"]["dx"] == 0.0105 and r.case["scenario"]["door_speed"] == preset["scenario"]["door_speed"]
         assert r.case["material"]["phi_g_deg"] == r.params["material.phi_g_deg"]
         assert (r.case["scenario"].get("slab_layers") == 4) == r.name.startswith("slab-")

@@ -45,8 +45,7 @@ class StudyGrid:
     dx: float | None = None
     slab_layers: int = 4
     #: (key path, value) set in every run over the preset; the seed grid pins the door's schedule
-    #: "fast" and stage I at the stroke's CFL 0.4, the loading its committed extracts
-    #: (docs/results/study) were made with
+    #: "fast" at CFL 0.4, the loading its committed extracts (docs/results/study) were made with
     pinned: tuple[tuple[str, Any], ...] = ()
 
     def base_preset(self, h_over_b: float) -> str:
@@ -69,7 +68,7 @@ class StudyGrid:
         return out + [("box", hb, phi) for hb in self.box_h_over_b for phi in self.box_phi_g]
 
 
-SEED = StudyGrid("seed", pinned=(("scenario.door_schedule", "fast"), ("scenario.equilibrium_cfl", None)))
+SEED = StudyGrid("seed", pinned=(("scenario.door_schedule", "fast"), ("sph.cfl", 0.4)))
 QUICK = StudyGrid("quick", slab_h_over_b=(1.0, 2.0), slab_phi_g=(10.0, 30.0), box_h_over_b=(1.0,), box_phi_g=(20.0,),
                   preset="quick", dx=0.03)
 GRIDS = {"seed": SEED, "quick": QUICK}
