@@ -344,7 +344,7 @@ class TrapdoorScenario(Strict):
     door_speed: Positive = 0.015
     stroke_over_b: Annotated[float, _range(0.0, 1.0, lo_open=True)] = 0.2
     #: the door's speed schedule: "accel" (the default: the seed's speed to Δ = 1 %, then a
-    #: constant 0.005 g; the seed's results in a quarter of its steps, docs/trapdoor.md
+    #: constant 0.005 g; the seed's results in a third of its steps at CFL 0.3, docs/trapdoor.md
     #: "Loading"), "fast" (2× to Δ = 2 %, then 5× by Δ = 6 %: the seed study's runs), "seed"
     #: (the seed's constant speed), or [[Δ, factor], …]
     #: (speed factor × door_speed reached at Δ = δ/B counted from the end of the smooth start,
@@ -376,6 +376,8 @@ class _TwoStages(Strict):
     equilibrium_ke_ratio: Positive = 1e-5
     equilibrium_min_time: NonNegative = 0.1
     equilibrium_max_time: Positive = 1.0
+    #: stage I's CFL number (None: ``sph.cfl`` throughout)
+    equilibrium_cfl: Annotated[float, _range(0.0, 1.0, lo_open=True)] | None = None
     #: smooth start of the structure (smoothstep from rest to ``speed``): its duration (s), or
     #: None for ``ramp_periods`` fundamental periods 4H/c_s of the soil layer
     ramp_time: NonNegative | None = None
