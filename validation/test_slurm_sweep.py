@@ -25,8 +25,9 @@ SWEEP = HERE / "slurm_sweep.toml"
 RUNS = ["long", "soft", "stiff", "short"]
 #: the long column has 67 chunks; its job is cancelled once its checkpoint is past this many
 CANCEL_AFTER_CHUNKS = 24
-#: the run of the walltime test: about twice the 1-minute time limit of its jobs
-WALLTIME_RUN_S = 120
+#: the run of the walltime test: about three times the 1-minute time limit of its jobs at the
+#: rate measured by the local sweep (whose runs share the cores: a run alone goes up to twice as fast)
+WALLTIME_RUN_S = 180
 MESOSPH = [sys.executable, "-m", "mesosph.cli"]
 
 
@@ -111,7 +112,7 @@ def test_a_sweep_through_slurm_survives_a_cancelled_job(slurm, local, tmp_path):
 
 
 def test_a_run_longer_than_the_walltime_resumes_in_the_next_job(slurm, local, tmp_path):
-    """One column of ~2 min at 1 thread in jobs of 1 minute: Slurm kills its job at the time
+    """One column of ~3 min at 1 thread in jobs of 1 minute: Slurm kills its job at the time
     limit, the sweep submits the next job, which resumes the run from its checkpoint. The column
     is as wide as the machine's speed (the long column of ``local``, particle-steps/s) needs."""
     import tomli_w
