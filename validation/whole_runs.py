@@ -1,19 +1,16 @@
 """What whole runs cost: particles, steps, wall time and throughput from their run folders, into
 ``docs/results/whole_runs.json`` (docs/performance.md "Whole runs").
 
-    python validation/whole_runs.py RUN_DIR [RUN_DIR ...] [--out docs/results/whole_runs.json] [--archive docs/results/whole]
+    python validation/whole_runs.py RUN_DIR [RUN_DIR ...] [--out docs/results/whole_runs.json]
 
 Each run's numbers are its own (``summary.json``, ``meta.json``); the file's provenance is the
-version and git revision that made the runs (every one, if they differ). ``--archive DIR`` keeps
-each run's light results there: ``NAME.summary.json`` and ``NAME.grc.csv`` (a trapdoor's ground
-reaction curve), the run folder itself not being kept.
+version and git revision that made the runs (every one, if they differ).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 from pathlib import Path
 
 
@@ -32,14 +29,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, default=Path("docs/results/whole_runs.json"))
-    ap.add_argument("--archive", type=Path, help="folder for each run's summary.json and grc.csv")
     a = ap.parse_args(argv)
-    if a.archive:
-        a.archive.mkdir(parents=True, exist_ok=True)
-        for r in a.runs:
-            for f in ("summary.json", "grc.csv"):
-                if (r / f).exists():
-                    shutil.copyfile(r / f, a.archive / f"{r.name}.{f}")
     runs = [record(r) for r in a.runs]
     prov = provenance("python validation/whole_runs.py " + " ".join(r.name for r in a.runs))
     prov["mesosph_version"] = ", ".join(sorted({str(r["made_by"]["mesosph_version"]) for r in runs}))
