@@ -107,7 +107,7 @@ def equilibrium_then(sc, name: str, duration: float, damping: str = "kinetic") -
     return [
         StageConfig(name=STAGE_EQUILIBRIUM, duration=sc.equilibrium_max_time, damping=DampingConfig(type=damping),
                     until=UntilConfig(ke_ratio=sc.equilibrium_ke_ratio, min_time=sc.equilibrium_min_time), reset_after=True,
-                    cfl=getattr(sc, "equilibrium_cfl", None)),
+                    cfl=sc.equilibrium_cfl),
         StageConfig(name=name, duration=duration),
     ]
 
