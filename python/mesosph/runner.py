@@ -18,7 +18,10 @@ Snapshots come from two sources: the fixed schedule ``output.snapshot_every`` (p
 and the last state), and the scenario's :class:`SnapshotPolicy`, if it has one, which asks for
 snapshots at the states its analyses use and may later withdraw the ones it no longer needs
 (the trapdoor's states, ``scenarios/trapdoor_snapshots.py``). The policy's state is part of
-the checkpoint, so a resumed run writes and withdraws the same snapshots.
+the checkpoint, so a resumed run writes and withdraws the same snapshots. A policy's candidate
+is held in memory until the next checkpoint (or until :data:`MAX_PENDING` are held), so the
+many it withdraws soon after are never written; a checkpoint is taken only after the pending
+ones are on disk, so a run killed in between retraces and writes them again.
 """
 
 from __future__ import annotations
@@ -69,6 +72,10 @@ class RunnerState:
     #: the current stage's damping has been set (a resumed run must not reset it)
     stage_started: bool = False
     done: bool = False
+
+
+#: policy candidates held in memory at most before they are written
+MAX_PENDING = 8
 
 
 class SnapshotPolicy(Protocol):
@@ -173,6 +180,8 @@ class Runner:
                 ser.truncate(self.state.table_rows.get(name, 0))
         if self.state.snapshot_serial is None:
             self.state.snapshot_serial = len(self.state.snapshots)
+        #: policy candidates not yet written (npz name -> what the snapshot holds)
+        self._pending: dict[str, dict] = {}
         self.policy: SnapshotPolicy | None = self.built.snapshot_policy
         if resume and not self.state.policy:
             self.policy = None  # a checkpoint written before snapshot policies: continue as it started
@@ -204,40 +213,59 @@ class Runner:
             if r is not None:
                 ser.append(r)
 
-    def snapshot(self) -> str:
-        """Write the current state (npz, and VTU unless switched off); returns the npz name."""
+    def snapshot(self, defer: bool = False) -> str:
+        """Take a snapshot (npz, and VTU unless switched off); returns the npz name. With
+        ``defer`` it is held in memory until :meth:`flush_snapshots` (a policy's candidate)."""
         s = self.sim
         k = self.state.snapshot_serial
         self.state.snapshot_serial = k + 1
         names = s.field_names()
         fields = {n: s.field(n) for n in names}
-        vtu = f"snap_{k:06d}.vtu"
-        npz = f"snap_{k:06d}.npz"
+        rec = {"k": k, "time": s.time, "fields": fields,
+               "extra": self.built.snapshot_extra(s) if self.built.snapshot_extra else {},
+               "fe": {name: (s.structure_mesh(name), s.structure_face_pressure(name), s.structure_contact_faces(name))
+                      for name in self.structures} if self.case.output.vtu else {}}
+        vtu, npz = f"snap_{k:06d}.vtu", f"snap_{k:06d}.npz"
+        self.state.snapshots.append((s.time, vtu, npz))
+        if defer:
+            self._pending[npz] = rec
+            if len(self._pending) > MAX_PENDING:
+                self.flush_snapshots()
+        else:
+            self._write_snapshot(rec)
+            if self.case.output.vtu:
+                self._write_pvds()
+        return npz
+
+    def _write_snapshot(self, rec: dict) -> None:
+        k, fields = rec["k"], rec["fields"]
         if self.case.output.vtu:
-            write_vtu(self.out / "vtu" / vtu, fields)
+            write_vtu(self.out / "vtu" / f"snap_{k:06d}.vtu", fields)
+            # FE structures: vtu/<name>_XXXXXX.vtu + <name>.pvd (hexahedra + contact quads)
+            for name, ((pts, hexes, disp, sig), (_, area, fn), faces) in rec["fe"].items():
+                write_fe_vtu(self.out / "vtu" / f"{name}_{k:06d}.vtu", pts, hexes, disp, sig, faces, fn, area)
         x = fields["position"]
         u = fields["displacement"]
         import io as _io
 
         buf = _io.BytesIO()
-        extra = self.built.snapshot_extra(s) if self.built.snapshot_extra else {}
         np.savez_compressed(buf, x=x, x0=x - u, u=u, sigma=fields["stress"], eps_pl=fields["plastic_strain"][:, 0],
-                            time=s.time, **{n: fields[n] for n in names if n not in ("position", "displacement", "stress")},
-                            **extra)
-        atomic_write_bytes(self.out / "snapshots" / npz, buf.getvalue())
-        self.state.snapshots.append((s.time, vtu, npz))
+                            time=rec["time"], **{n: a for n, a in fields.items() if n not in ("position", "displacement", "stress")},
+                            **rec["extra"])
+        atomic_write_bytes(self.out / "snapshots" / f"snap_{k:06d}.npz", buf.getvalue())
+
+    def flush_snapshots(self) -> None:
+        """Write the snapshots held in memory."""
+        if not self._pending:
+            return
+        for rec in self._pending.values():
+            self._write_snapshot(rec)
+        self._pending.clear()
         if self.case.output.vtu:
-            # FE structures: vtu/<name>_XXXXXX.vtu + <name>.pvd (hexahedra + contact quads)
-            for name in self.structures:
-                pts, hexes, disp, sig = s.structure_mesh(name)
-                _, area, fn = s.structure_face_pressure(name)
-                write_fe_vtu(self.out / "vtu" / f"{name}_{k:06d}.vtu", pts, hexes, disp, sig,
-                             s.structure_contact_faces(name), fn, area)
             self._write_pvds()
-        return npz
 
     def _write_pvds(self) -> None:
-        snaps = self.state.snapshots
+        snaps = [e for e in self.state.snapshots if e[2] not in self._pending]
         write_pvd(self.out / "run.pvd", [(t, f"vtu/{v}") for t, v, _ in snaps])
         for name in self.structures:
             write_pvd(self.out / f"{name}.pvd", [(t, f"vtu/{name}_{snapshot_serial(n):06d}.vtu") for t, _, n in snaps])
@@ -245,28 +273,32 @@ class Runner:
     def _withdraw(self, names: list[str]) -> None:
         """Delete snapshots the policy no longer needs (npz, VTU, FE structure VTU)."""
         drop = set(names)
+        # a candidate held in memory may still be on disk: written before a kill and retraced
+        written = [e for e in self.state.snapshots if e[2] in drop and self._pending.pop(e[2], None) is None]
         for t, vtu, npz in [e for e in self.state.snapshots if e[2] in drop]:
             (self.out / "snapshots" / npz).unlink(missing_ok=True)
             (self.out / "vtu" / vtu).unlink(missing_ok=True)
             for name in self.structures:
                 (self.out / "vtu" / f"{name}_{snapshot_serial(npz):06d}.vtu").unlink(missing_ok=True)
         self.state.snapshots = [e for e in self.state.snapshots if e[2] not in drop]
-        if self.case.output.vtu:
+        if self.case.output.vtu and written:
             self._write_pvds()
 
     def _after_row(self, stage: str, row: dict, scheduled: bool) -> None:
         """A snapshot when the schedule or the policy asks for one; then the policy's withdrawals."""
         wanted = self.policy is not None and self.policy.observe(stage, row)
         if scheduled or wanted:
-            npz = self.snapshot()
+            npz = self.snapshot(defer=wanted and not scheduled)
             if wanted:
                 self.policy.written(npz, row, removable=not scheduled)
-        if self.policy is not None:
+        if wanted:
+            # a candidate becomes obsolete only as the door moves on: asked at each new one
             drop = self.policy.obsolete()
             if drop:
                 self._withdraw(drop)
 
     def checkpoint(self) -> None:
+        self.flush_snapshots()
         ck = self.out / "checkpoint"
         name = f"ckpt_{self.state.chunks:09d}.bin"
         atomic_write_bytes(ck / name, self.sim.checkpoint())
@@ -280,6 +312,7 @@ class Runner:
 
     def _fail(self, e: Exception) -> RunFailed:
         s = self.sim
+        self.flush_snapshots()
         ids = list(getattr(e, "particles", []))
         x = s.field("position")
         v = s.field("velocity")
@@ -372,6 +405,7 @@ class Runner:
             t_start = time.perf_counter()
             self.checkpoint()
         finally:
+            self.flush_snapshots()
             bar.close()
             self._lock.release()
         return self.summarize()

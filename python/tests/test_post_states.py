@@ -7,6 +7,7 @@ named state's snapshot within 0.2 % of Δ, bit for bit the same snapshots after 
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -130,9 +131,23 @@ def tiny_runs(tmp_path_factory):
     """The tiny sand run uninterrupted (``a``) and killed after 43 chunks (3 past a checkpoint), then resumed (``b``)."""
     from mesosph.runner import Runner, resume
 
+    import mesosph.runner as runner_mod
+
     root = tmp_path_factory.mktemp("states")
     case = tiny_sand_case()
-    Runner(case, root / "a", threads=2).run()
+    written = []
+    real = runner_mod.atomic_write_bytes
+
+    def counting(path, data):
+        written.append(Path(path).name)
+        real(path, data)
+
+    runner_mod.atomic_write_bytes = counting
+    try:
+        Runner(case, root / "a", threads=2).run()
+    finally:
+        runner_mod.atomic_write_bytes = real
+    (root / "a" / "npz_writes.json").write_text(json.dumps([n for n in written if n.startswith("snap_")]))
     assert Runner(case, root / "b", threads=2).run(max_chunks=43) is None
     resume(root / "b", threads=2, progress=False)
     return root / "a", root / "b"
@@ -161,6 +176,11 @@ def test_every_named_state_of_a_run_has_its_snapshot_within_0p2_percent(tiny_run
     files = sorted(p.name for p in (a / "snapshots").glob("snap_*.npz"))
     assert files == sorted(e[2] for e in ck["snapshots"])
     assert len(files) <= 5 + 5 and ck["snapshot_serial"] > len(files)
+    # candidates are held in memory until a checkpoint (here every 5 chunks): a quarter of the
+    # snapshots taken are withdrawn unwritten (every one was written when they were not held)
+    writes = json.loads((a / "npz_writes.json").read_text())
+    assert len(set(writes)) == len(writes) and set(files) <= set(writes)
+    assert len(writes) <= 0.75 * ck["snapshot_serial"]
 
 
 def test_a_killed_and_resumed_run_keeps_the_same_snapshots(tiny_runs):
