@@ -16,9 +16,8 @@ BENCH_COMPARE = "bench_compare.json"
 BENCH_PEER = "bench_peer.json"
 LOADING = ("loading/quick.json", "loading/quick-hb4.json", "loading/quick-box.json")
 WHOLE_RUNS = "whole_runs.json"
-#: the study's full-box points at φg = 20°: the default loading (study-default/) and the pinned one (study/)
-BOX_HB = tuple(f"box-hb{n}-phig20" for n in (1, 2, 3, 4))
-STUDY_BOX = tuple(f"study-default/{b}.extract.json" for b in BOX_HB) + tuple(f"study/{b}.extract.json" for b in BOX_HB)
+#: the study's full-box points at φg = 20°: the default loading (study-default/) against the pinned one (study/)
+STUDY_BOX = "study_box.json"
 
 _VARIANT = {"update_20k_particles_8x4x4": "the spec's model", "update_20k_particles_8x4x4_critical_state": "with its critical state (the presets' sand)"}
 
@@ -130,29 +129,23 @@ def whole_runs(data: dict) -> str:
             + "\n" + provenance_line(data, f"docs/results/{WHOLE_RUNS}", "python validation/whole_runs.py RUN ..."))
 
 
-def study_box(*extracts: dict) -> str:
+def study_box(data: dict) -> str:
     """The study's four full-box points at φg = 20°: the default loading against the study's
     pinned one (`"fast"` at CFL 0.4), run for run, and their wall times on one thread."""
-    n = len(extracts) // 2
     rows = []
-    for d, f in zip(extracts[:n], extracts[n:]):
-        sd, sf = d["summary"], f["summary"]
-        g = d["geometry"]
-        rows.append((f"{g['H'] / g['B']:.0f}", f"{sd['n_particles']:,}", f"{sd['n_steps']:,} / {sf['n_steps']:,}",
-                     f"{duration(sd['wall_time_s'])} / {duration(sf['wall_time_s'])}",
-                     f"{fixed(100 * sd['quasi_static_index'], 1)} / {fixed(100 * sf['quasi_static_index'], 1)}",
-                     f"{fixed(sd['rho_min'], 3)} / {fixed(sf['rho_min'], 3)}",
-                     f"{fixed(sd['rho_final'], 3)} / {fixed(sf['rho_final'], 3)}",
-                     f"{fixed(sd['lambda_rec'], 2)} / {fixed(sf['lambda_rec'], 2)}"))
-    total = sum(d["summary"]["wall_time_s"] for d in extracts[:n])
+    for r in data["rows"]:
+        d, f = r["default"], r["pinned"]
+        rows.append((r["h_over_b"], f"{d['n_particles']:,}", f"{d['n_steps']:,} / {f['n_steps']:,}",
+                     f"{duration(d['wall_time_s'])} / {duration(f['wall_time_s'])}",
+                     f"{fixed(100 * d['quasi_static_index'], 1)} / {fixed(100 * f['quasi_static_index'], 1)}",
+                     f"{fixed(d['rho_min'], 3)} / {fixed(f['rho_min'], 3)}",
+                     f"{fixed(d['rho_final'], 3)} / {fixed(f['rho_final'], 3)}",
+                     f"{fixed(d['lambda_rec'], 2)} / {fixed(f['lambda_rec'], 2)}"))
     head = ("H/B", "particles", "steps (default / pinned)", "wall time, 1 thread", "quasi-static index (%)", "ρmin", "ρ(20 %)", "λrec")
-    # an extract's provenance is its run's (version, git hash, threads, dates); no core count
-    made = sorted({(e["provenance"]["mesosph_version"], e["provenance"]["git_hash"]) for e in extracts[:n]})
-    dates = sorted(e["provenance"]["finished"][:10] for e in extracts[:n])
-    cmd = "mesosph study seed --only box-hbN-phig20 --set scenario.door_schedule=accel --set sph.cfl=0.3"
-    return (md_table(head, rows) + f"\nTogether {duration(total)} of single-thread wall time with the default loading.\n\n"
-            + f"*mesosph {', '.join(f'{v} (git {h})' for v, h in made)}, 1 thread per run, {dates[0]} – {dates[-1]}; "
-            + f"`docs/results/study-default/*.extract.json` (written by `{cmd}`) and `docs/results/study/*.extract.json`.*\n")
+    chains = " and ".join(" + ".join(f"H/B = {k}" for k in c) for c in data["chains"])
+    return (md_table(head, rows) + f"\nWith the default loading the four take {duration(data['total_wall_time_s'])} of single-thread "
+            + f"wall time together; as two single-thread chains on the two cores ({chains}), {duration(data['chains_wall_time_s'])}.\n\n"
+            + provenance_line(data, f"docs/results/{STUDY_BOX}", "python validation/study_box.py"))
 
 
 TABLES = {
@@ -162,4 +155,5 @@ TABLES = {
     "bench-peer": (bench_peer, [BENCH_PEER]),
     "loading": (loading, list(LOADING)),
     "whole-runs": (whole_runs, [WHOLE_RUNS]),
+    "study-box": (study_box, [STUDY_BOX]),
 }
