@@ -33,8 +33,13 @@ impl World {
         }
         let h = self.h();
         let p = &self.particles;
-        let vmax = p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
-        let amax = p.a.par_iter().map(|a| a.norm()).reduce(|| 0.0, f64::max);
+        // one pass for both maxima (max is exact in any order: the same for any thread count)
+        let (vmax, amax) = p
+            .v
+            .par_iter()
+            .zip(p.a.par_iter())
+            .map(|(v, a)| (v.norm(), a.norm()))
+            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
         let mut dt = self.config.sph.cfl * h / (self.sound_speed + vmax);
         if amax > 0.0 {
             dt = dt.min(0.25 * (h / amax).sqrt());
@@ -85,14 +90,13 @@ impl World {
         t0 = self.timers.lap(3, t0);
         // 5–6. forces, contact, damping; the contact forces' work on the particles over the step
         self.evaluate_forces_timed(dt, &mut t0);
+        // 7. kick (after the contact work with the velocity it acted on) and checks
         {
             let p = &mut self.particles;
-            p.w_contact.par_iter_mut().zip(p.f_contact.par_iter()).zip(p.v.par_iter()).for_each(|((w, f), v)| *w += f.dot(*v) * dt);
-        }
-        // 7. kick and checks
-        {
-            let p = &mut self.particles;
-            p.v.par_iter_mut().zip(p.a.par_iter()).for_each(|(v, a)| *v += *a * (0.5 * dt));
+            p.w_contact.par_iter_mut().zip(p.f_contact.par_iter()).zip(p.v.par_iter_mut().zip(p.a.par_iter())).for_each(|((w, f), (v, a))| {
+                *w += f.dot(*v) * dt;
+                *v += *a * (0.5 * dt);
+            });
         }
         if self.damping == Damping::Kinetic {
             let ek = self.particles.kinetic_energy();
@@ -155,15 +159,8 @@ impl World {
         let grad = &self.scratch.grad;
         let drho = &self.scratch.drho;
         let p = &mut self.particles;
-        p.rho.par_iter_mut().enumerate().for_each(|(i, r)| {
-            *r += dt
-                * match density {
-                    DensityUpdate::Continuity => drho[i],
-                    DensityUpdate::StrainRate => -*r * grad[i].trace(),
-                };
-        });
         let pool = &mut self.scratch.update_pool;
-        with_material!(&self.material, m => update_points(m, p, grad, dt, pool));
+        with_material!(&self.material, m => update_points(m, p, grad, drho, density, dt, pool));
         let (list, count) = offenders(p.sigma.iter().map(|s| !s.is_finite()));
         if count > 0 {
             return Err(Instability {
@@ -285,21 +282,28 @@ impl World {
     }
 
     /// Quarantine after integration: non-finite motion, escapes, runaway speed. The checks
-    /// are a parallel `any` (no allocation); offenders are listed only when one fails.
+    /// are one parallel `any` (no allocation); offenders are listed only when one fails.
     fn check_motion(&self) -> Result<(), Instability> {
         let p = &self.particles;
         let lim = &self.config.limits;
         let lo = lim.domain_min.unwrap_or([f64::NEG_INFINITY; 3]);
         let hi = lim.domain_max.unwrap_or([f64::INFINITY; 3]);
         let vmax2 = lim.max_speed * lim.max_speed;
+        let non_finite = |i: usize| !(p.x[i].is_finite() && p.v[i].is_finite());
+        let left = |i: usize| (0..3).any(|k| p.x[i].0[k] < lo[k] || p.x[i].0[k] > hi[k]);
+        let too_fast = |i: usize| p.v[i].norm2() > vmax2;
+        if !(0..p.len()).into_par_iter().any(|i| non_finite(i) || left(i) || too_fast(i)) {
+            return Ok(());
+        }
+        // the first check that fails names its offenders
         let checks: [(&str, &(dyn Fn(usize) -> bool + Sync)); 3] = [
-            ("non-finite position or velocity", &|i: usize| !(p.x[i].is_finite() && p.v[i].is_finite())),
-            ("particle left the domain", &|i: usize| (0..3).any(|k| p.x[i].0[k] < lo[k] || p.x[i].0[k] > hi[k])),
-            ("particle speed above limits.max_speed (exploding kinetic energy)", &|i: usize| p.v[i].norm2() > vmax2),
+            ("non-finite position or velocity", &non_finite),
+            ("particle left the domain", &left),
+            ("particle speed above limits.max_speed (exploding kinetic energy)", &too_fast),
         ];
         for (reason, bad) in checks {
-            if (0..p.len()).into_par_iter().any(|i| bad(i)) {
-                let (list, count) = offenders((0..p.len()).map(bad));
+            let (list, count) = offenders((0..p.len()).map(bad));
+            if count > 0 {
                 return Err(Instability { step: self.steps, time: self.time, reason: reason.into(), particles: list, count });
             }
         }
@@ -311,38 +315,57 @@ impl World {
 /// of the scratch pool (the copy of the old state the in-place update reads).
 const UPDATE_BLOCK: usize = 64;
 
-/// Objective constitutive update of all points with a statically dispatched model, in place
-/// (`Constitutive::update_in_place`), in blocks of [`UPDATE_BLOCK`] particles.
-fn update_points<M: Constitutive>(m: &M, p: &mut crate::particles::Particles, grad: &[Mat3], dt: f64, pool: &mut Vec<f64>) {
+/// Density update and objective constitutive update of all points with a statically dispatched
+/// model, in place (`Constitutive::update_in_place`), in blocks of [`UPDATE_BLOCK`] particles,
+/// each block its own rayon task (`with_max_len(1)`: the blocks' costs differ, and a few large
+/// tasks leave one thread idle at the end of the loop).
+#[allow(clippy::too_many_arguments)]
+fn update_points<M: Constitutive>(
+    m: &M,
+    p: &mut crate::particles::Particles,
+    grad: &[Mat3],
+    drho: &[f64],
+    density: DensityUpdate,
+    dt: f64,
+    pool: &mut Vec<f64>,
+) {
     let sl = stride(m.state_len());
     let dl = stride(m.diag_len());
     let obj = m.objectivity();
     let k_mod = m;
     let rho0 = &p.rho0;
-    let rho = &p.rho;
     let n = p.sigma.len();
     pool.resize(n.div_ceil(UPDATE_BLOCK).max(1) * sl, 0.0);
     p.sigma
         .par_chunks_mut(UPDATE_BLOCK)
         .zip(p.rot.par_chunks_mut(UPDATE_BLOCK))
         .zip(p.eps_pl.par_chunks_mut(UPDATE_BLOCK))
+        .zip(p.rho.par_chunks_mut(UPDATE_BLOCK))
         .zip(p.state.par_chunks_mut(UPDATE_BLOCK * sl))
         .zip(p.diag.par_chunks_mut(UPDATE_BLOCK * dl))
         .zip(pool.par_chunks_mut(sl))
+        .with_max_len(1)
         .enumerate()
-        .for_each(|(blk, (((((sigs, rots), epls), states), diags), scratch))| {
-            for (j, (((sig, q), epl), (st, dg))) in sigs
+        .for_each(|(blk, ((((((sigs, rots), epls), rhos), states), diags), scratch))| {
+            for (j, ((((sig, q), epl), r), (st, dg))) in sigs
                 .iter_mut()
                 .zip(rots.iter_mut())
                 .zip(epls.iter_mut())
+                .zip(rhos.iter_mut())
                 .zip(states.chunks_mut(sl).zip(diags.chunks_mut(dl)))
                 .enumerate()
             {
                 let i = blk * UPDATE_BLOCK + j;
                 let l = grad[i];
+                // density (§A3): continuity, or from the strain rate
+                *r += dt
+                    * match density {
+                        DensityUpdate::Continuity => drho[i],
+                        DensityUpdate::StrainRate => -*r * l.trace(),
+                    };
                 let de = l.sym() * dt;
                 let w = l.skew();
-                let jac = rho0[i] / rho[i];
+                let jac = rho0[i] / *r;
                 let (s_new, ds_mat, de_mat, p_mean) = match obj {
                     Objectivity::Jaumann => {
                         let s_m = k_mod.update_in_place(sig, &de, jac, st, scratch, dg);
