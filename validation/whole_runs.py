@@ -4,20 +4,24 @@
     python validation/whole_runs.py RUN_DIR [RUN_DIR ...] [--out docs/results/whole_runs.json]
 
 Each run's numbers are its own (``summary.json``, ``meta.json``); the file's provenance is the
-version and git revision that made the runs (every one, if they differ).
+version and git revision that made the runs (every one, if they differ). Runs of the same case
+(``run.name``) are repetitions: performance.md gives their median wall time and its range, since
+the absolute time of one run drifts with the machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import tomllib
 from pathlib import Path
 
 
 def record(run: Path) -> dict:
     s = json.loads((run / "summary.json").read_text())
     meta = json.loads((run / "meta.json").read_text())
-    return {"name": run.name, "n_particles": s["n_particles"], "n_steps": s["n_steps"], "threads": s.get("threads"),
+    case = tomllib.loads((run / "case.resolved.toml").read_text())["run"]["name"]
+    return {"name": run.name, "case": case, "n_particles": s["n_particles"], "n_steps": s["n_steps"], "threads": s.get("threads"),
             "wall_time_s": s["wall_time_s"], "particle_steps_per_s": s["particle_steps_per_s"],
             "quasi_static_index": s.get("quasi_static_index"), "rho_min": s.get("rho_min"),
             "made_by": {"mesosph_version": meta.get("mesosph_version"), "git_hash": meta.get("git_hash")}}

@@ -121,10 +121,20 @@ def loading(*files: dict) -> str:
 
 
 def whole_runs(data: dict) -> str:
-    """Particles, steps, wall time and throughput of whole runs with the default loading."""
-    rows = [(f"`{r['name']}`", f"{r['n_particles']:,}", f"{r['n_steps']:,}", r["threads"], duration(r["wall_time_s"]),
-             sci(r["particle_steps_per_s"], 3), fixed(100 * r["quasi_static_index"], 1) if r.get("quasi_static_index") is not None else MISSING)
-            for r in data["runs"]]
+    """Particles, steps, wall time and throughput of whole runs with the default loading; the
+    repetitions of a case (``case``) as their median wall time and range."""
+    groups: dict[str, list] = {}
+    for r in data["runs"]:
+        groups.setdefault(r.get("case", r["name"]), []).append(r)
+    rows = []
+    for runs in groups.values():
+        by_time = sorted(runs, key=lambda r: r["wall_time_s"])
+        r = by_time[(len(by_time) - 1) // 2]  # the median run (the lower one of an even count)
+        wall = duration(r["wall_time_s"])
+        if len(runs) > 1:
+            wall += f" (median of {len(runs)}: {duration(by_time[0]['wall_time_s'])} – {duration(by_time[-1]['wall_time_s'])})"
+        rows.append((f"`{runs[0]['name']}`", f"{r['n_particles']:,}", f"{r['n_steps']:,}", r["threads"], wall,
+                     sci(r["particle_steps_per_s"], 3), fixed(100 * r["quasi_static_index"], 1) if r.get("quasi_static_index") is not None else MISSING))
     return (md_table(("run", "particles", "steps", "threads", "wall time", "particle-steps/s", "quasi-static index (%)"), rows)
             + "\n" + provenance_line(data, f"docs/results/{WHOLE_RUNS}", "python validation/whole_runs.py RUN ..."))
 
