@@ -37,7 +37,7 @@ def two_chains(walls: dict[int, float]) -> tuple[list[list[int]], float]:
 
 
 def main(argv=None) -> int:
-    from mesosph.provenance import provenance
+    from mesosph.provenance import made_by_runs, provenance
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--default", type=Path, default=Path("docs/results/study-default"))
@@ -48,12 +48,9 @@ def main(argv=None) -> int:
              "pinned": point(a.pinned / f"box-hb{n}-phig20.extract.json")} for n in H_OVER_B]
     walls = {r["h_over_b"]: r["default"]["wall_time_s"] for r in rows}
     chains, span = two_chains(walls)
-    prov = provenance("python validation/study_box.py")
-    made = [r["default"]["made_by"] for r in rows]
-    prov["mesosph_version"] = ", ".join(sorted({m["mesosph_version"] for m in made}))
-    prov["git_hash"] = ", ".join(sorted({m["git_hash"] for m in made}))
+    made = [{**r["default"]["made_by"], "threads": r["default"]["threads"]} for r in rows]
+    prov = made_by_runs(provenance("python validation/study_box.py"), made)
     prov["date"] = " – ".join(sorted({m["finished"][:10] for m in made}))
-    prov["threads"] = ", ".join(sorted({str(r["default"]["threads"]) for r in rows}))
     out = {"rows": rows, "total_wall_time_s": sum(walls.values()), "chains": chains, "chains_wall_time_s": span, "provenance": prov}
     a.out.write_text(json.dumps(out, indent=1) + "\n")
     print(f"{len(rows)} points -> {a.out}: {sum(walls.values()) / 3600:.2f} h single-thread, {span / 3600:.2f} h as two chains {chains}")

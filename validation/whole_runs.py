@@ -28,17 +28,15 @@ def record(run: Path) -> dict:
 
 
 def main(argv=None) -> int:
-    from mesosph.provenance import provenance
+    from mesosph.provenance import made_by_runs, provenance
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, default=Path("docs/results/whole_runs.json"))
     a = ap.parse_args(argv)
     runs = [record(r) for r in a.runs]
-    prov = provenance("python validation/whole_runs.py " + " ".join(r.name for r in a.runs))
-    prov["mesosph_version"] = ", ".join(sorted({str(r["made_by"]["mesosph_version"]) for r in runs}))
-    prov["git_hash"] = ", ".join(sorted({str(r["made_by"]["git_hash"]) for r in runs}))
-    prov["threads"] = ", ".join(sorted({str(r["threads"]) for r in runs}))
+    prov = made_by_runs(provenance("python validation/whole_runs.py " + " ".join(r.name for r in a.runs)),
+                        [{**r["made_by"], "threads": r["threads"]} for r in runs])
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"runs": runs, "provenance": prov}, indent=1) + "\n")
     print(f"{len(runs)} runs -> {a.out}")

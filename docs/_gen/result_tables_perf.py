@@ -125,7 +125,7 @@ def whole_runs(data: dict) -> str:
     repetitions of a case (``case``) as their median wall time and range."""
     groups: dict[str, list] = {}
     for r in data["runs"]:
-        groups.setdefault(r.get("case", r["name"]), []).append(r)
+        groups.setdefault(r["case"], []).append(r)
     rows = []
     for runs in groups.values():
         by_time = sorted(runs, key=lambda r: r["wall_time_s"])
@@ -142,15 +142,10 @@ def whole_runs(data: dict) -> str:
 def study_box(data: dict) -> str:
     """The study's four full-box points at φg = 20°: the default loading against the study's
     pinned one (`"fast"` at CFL 0.4), run for run, and their wall times on one thread."""
-    rows = []
-    for r in data["rows"]:
-        d, f = r["default"], r["pinned"]
-        rows.append((r["h_over_b"], f"{d['n_particles']:,}", f"{d['n_steps']:,} / {f['n_steps']:,}",
-                     f"{duration(d['wall_time_s'])} / {duration(f['wall_time_s'])}",
-                     f"{fixed(100 * d['quasi_static_index'], 1)} / {fixed(100 * f['quasi_static_index'], 1)}",
-                     f"{fixed(d['rho_min'], 3)} / {fixed(f['rho_min'], 3)}",
-                     f"{fixed(d['rho_final'], 3)} / {fixed(f['rho_final'], 3)}",
-                     f"{fixed(d['lambda_rec'], 2)} / {fixed(f['lambda_rec'], 2)}"))
+    pairs = (("n_steps", lambda v: f"{v:,}"), ("wall_time_s", duration), ("quasi_static_index", lambda v: fixed(100 * v, 1)),
+             ("rho_min", lambda v: fixed(v, 3)), ("rho_final", lambda v: fixed(v, 3)), ("lambda_rec", lambda v: fixed(v, 2)))
+    rows = [(r["h_over_b"], f"{r['default']['n_particles']:,}", *(f"{fmt(r['default'][k])} / {fmt(r['pinned'][k])}" for k, fmt in pairs))
+            for r in data["rows"]]
     head = ("H/B", "particles", "steps (default / pinned)", "wall time, 1 thread", "quasi-static index (%)", "ρmin", "ρ(20 %)", "λrec")
     chains = " and ".join(" + ".join(f"H/B = {k}" for k in c) for c in data["chains"])
     return (md_table(head, rows) + f"\nWith the default loading the four take {duration(data['total_wall_time_s'])} of single-thread "

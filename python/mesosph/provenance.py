@@ -52,3 +52,12 @@ def provenance(command: str, threads: int | None = None, checkout: Path | None =
         "date": time.strftime("%Y-%m-%d"),
         "command": command,
     }
+
+
+def made_by_runs(prov: dict, runs: list[dict]) -> dict:
+    """``prov`` with the versions, git revisions and thread counts of the runs a result file
+    gathers (each a dict with ``mesosph_version``, ``git_hash``, ``threads``; every distinct value,
+    comma-separated), in place of this process's."""
+    for key in ("mesosph_version", "git_hash", "threads"):
+        prov[key] = ", ".join(sorted({str(r[key]) for r in runs}))
+    return prov

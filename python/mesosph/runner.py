@@ -273,15 +273,15 @@ class Runner:
     def _withdraw(self, names: list[str]) -> None:
         """Delete snapshots the policy no longer needs (npz, VTU, FE structure VTU)."""
         drop = set(names)
-        # a candidate held in memory may still be on disk: written before a kill and retraced
-        written = [e for e in self.state.snapshots if e[2] in drop and self._pending.pop(e[2], None) is None]
+        held = {n for n in drop if self._pending.pop(n, None) is not None}
+        # a held candidate's files are removed too: it may have been written before a kill and retraced
         for t, vtu, npz in [e for e in self.state.snapshots if e[2] in drop]:
             (self.out / "snapshots" / npz).unlink(missing_ok=True)
             (self.out / "vtu" / vtu).unlink(missing_ok=True)
             for name in self.structures:
                 (self.out / "vtu" / f"{name}_{snapshot_serial(npz):06d}.vtu").unlink(missing_ok=True)
         self.state.snapshots = [e for e in self.state.snapshots if e[2] not in drop]
-        if self.case.output.vtu and written:
+        if self.case.output.vtu and drop - held:
             self._write_pvds()
 
     def _after_row(self, stage: str, row: dict, scheduled: bool) -> None:

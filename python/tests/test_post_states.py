@@ -142,11 +142,9 @@ def tiny_runs(tmp_path_factory):
         written.append(Path(path).name)
         real(path, data)
 
-    runner_mod.atomic_write_bytes = counting
-    try:
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(runner_mod, "atomic_write_bytes", counting)
         Runner(case, root / "a", threads=2).run()
-    finally:
-        runner_mod.atomic_write_bytes = real
     (root / "a" / "npz_writes.json").write_text(json.dumps([n for n in written if n.startswith("snap_")]))
     assert Runner(case, root / "b", threads=2).run(max_chunks=43) is None
     resume(root / "b", threads=2, progress=False)
